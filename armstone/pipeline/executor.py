@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -23,21 +23,22 @@ def default_workers() -> int:
 class LocalExecutor:
     """``map(fn, items)`` over a pool of ``workers`` processes (spawned: no inherited threads).
 
-    One item, or one worker, runs in-process. Results keep the order of the items.
+    One item, or one worker, runs in-process. Results keep the order of the items and come as
+    they finish (all items are submitted at once), so a caller can count progress.
     """
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or default_workers()
         self._pool: ProcessPoolExecutor | None = None
 
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         items = list(items)
         if self.workers <= 1 or len(items) <= 1:
-            return [fn(x) for x in items]
+            return map(fn, items)
         if self._pool is None:
             ctx = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
-        return list(self._pool.map(fn, items))
+        return self._pool.map(fn, items)
 
     def close(self) -> None:
         if self._pool is not None:

@@ -9,7 +9,7 @@ a lost worker's partial artifact is never trusted, and its finished checkpoint u
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from armstone.pipeline.executor import default_workers
@@ -35,20 +35,21 @@ def _init(address: str | None, workers: int | None, env: dict[str, str] | None =
 
 
 class RayExecutor:
-    """``map(fn, items)`` as Ray tasks (results in item order)."""
+    """``map(fn, items)`` as Ray tasks, all submitted at once; results in item order as they finish."""
 
     def __init__(self, address: str | None = None, workers: int | None = None) -> None:
         self.address = address
         self.workers = workers or default_workers()
         self._started: bool | None = None
 
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         import ray
 
         if self._started is None:
             self._started = _init(self.address, self.workers)
         remote = ray.remote(max_retries=_RETRIES)(fn)
-        return ray.get([remote.remote(x) for x in items])
+        refs = [remote.remote(x) for x in items]
+        return (ray.get(ref) for ref in refs)
 
     def close(self) -> None:
         if self._started:

@@ -22,7 +22,7 @@ checkpoints for long stages, progress, a logger and a process-pool ``map``.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
@@ -82,7 +82,7 @@ class StageDef(Generic[C]):
     doc: str = ""
 
 
-MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], list[Any]]
+MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]
 
 
 @dataclass
@@ -107,8 +107,9 @@ class StageContext(Generic[C]):
     log : logging.Logger
         Goes to the console and to the run's log file.
     map : callable
-        ``map(fn, items) -> list`` over the run's executor (a process pool by default). ``fn`` and
-        the items must pickle.
+        ``map(fn, items) -> iterator`` over the run's executor (a process pool by default): every
+        item is submitted at once, results come in item order as they finish. ``fn`` and the
+        items must pickle.
     workers : int
         How many workers ``map`` uses.
     diagnostics : Path

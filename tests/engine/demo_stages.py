@@ -53,7 +53,7 @@ def source_run(ctx: StageContext[SourceConfig]) -> dict[str, float]:
             bar.advance()
     allx = np.concatenate(xs)
     extra = float(sum(Path(cfg.data_file).read_bytes())) if cfg.data_file else 0.0
-    squares = ctx.map(_square, [float(v) for v in allx[:4]])
+    squares = list(ctx.map(_square, [float(v) for v in allx[:4]]))
     ctx.out.save_json("summary.json", {"sum": float(allx.sum()), "extra": extra, "squares": squares})
     return {"total": float(allx.sum()) + extra, "count": float(allx.size)}
 
