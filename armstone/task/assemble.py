@@ -9,11 +9,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from armstone.task.checks import PathCrossingError, path_crossings
 from armstone.task.layer import NOZZLE_DOWN_WXYZ, Layer
+from armstone.task.print_task import PrintTask
 from armstone.task.resample import resample_path
 
 
@@ -145,3 +147,45 @@ def check_crossings(xy: np.ndarray, flags: np.ndarray, window_m: float, index: i
     found = path_crossings(xy, flags, window_m, index, limit=3)
     if found:
         raise PathCrossingError(found)
+
+
+def assemble_task(
+    name: str,
+    layers: list[Layer],
+    process: Process,
+    meta: dict[str, Any],
+    *,
+    layer_height_m: float | None = None,
+    feature_names: Sequence[str] = (),
+) -> PrintTask:
+    """The :class:`PrintTask` of ``layers``, with the process parameters every source shares.
+
+    Parameters
+    ----------
+    name : str
+    layers : list of Layer
+        In print order.
+    process : Process
+    meta : dict
+        Where the task came from (JSON-able).
+    layer_height_m : float, optional
+        The task's layer height when the source sets its own (a mesh's slicing); default the
+        process's.
+    feature_names : sequence of str
+        Names of :attr:`Layer.feature` values (G-code feature types).
+
+    Returns
+    -------
+    PrintTask
+    """
+    return PrintTask(
+        name=name,
+        layers=layers,
+        bead_width_m=process.bead_width_m,
+        layer_height_m=process.layer_height_m if layer_height_m is None else layer_height_m,
+        speed_mps=process.speed_mps,
+        spacing_m=process.spacing_m,
+        lift_m=process.lift_m,
+        feature_names=list(feature_names),
+        meta=meta,
+    )

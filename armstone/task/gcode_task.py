@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armstone.task.assemble import Placement, Process, make_layer
+from armstone.task.assemble import Placement, Process, assemble_task, make_layer
 from armstone.task.gcode import GcodeProgram
 from armstone.task.print_task import PrintTask
 
@@ -52,23 +52,14 @@ def gcode_task(
                 feature_seg=gl.feature, crossing_window_m=crossing_window_m,
             )
         )
-    return PrintTask(
-        name=name,
-        layers=layers,
-        bead_width_m=process.bead_width_m,
-        layer_height_m=process.layer_height_m,
-        speed_mps=process.speed_mps,
-        spacing_m=process.spacing_m,
-        lift_m=process.lift_m,
-        feature_names=list(program.feature_names),
-        meta={
-            "source": "gcode",
-            "dialect": program.dialect,
-            "moves": program.moves,
-            "arcs": program.arcs,
-            "retractions": program.retractions,
-            "skipped": dict(sorted(program.skipped.items())),
-            "dropped_layers": program.dropped_layers,
-            "first_lines": [gl.first_line for gl in glayers],
-        },
-    )
+    meta = {
+        "source": "gcode",
+        "dialect": program.dialect,
+        "moves": program.moves,
+        "arcs": program.arcs,
+        "retractions": program.retractions,
+        "skipped": dict(sorted(program.skipped.items())),
+        "dropped_layers": program.dropped_layers,
+        "first_lines": [gl.first_line for gl in glayers],
+    }
+    return assemble_task(name, layers, process, meta, feature_names=program.feature_names)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from armstone.errors import InputError
-from armstone.task.assemble import Placement, Process, make_layer
+from armstone.task.assemble import Placement, Process, assemble_task, make_layer
 from armstone.task.band import BandError
 from armstone.task.mesh_slice import MeshPlacement, layer_heights, load_mesh, slice_mesh
 from armstone.task.outline import Outline
@@ -179,13 +179,5 @@ def mesh_task(
         layers.append(
             make_layer(k, xyz, flags, process, world, z_top_m=z_top, height_m=h, crossing_window_m=crossing_window_m)
         )
-    return PrintTask(
-        name=name,
-        layers=layers,
-        bead_width_m=process.bead_width_m,
-        layer_height_m=h,
-        speed_mps=process.speed_mps,
-        spacing_m=process.spacing_m,
-        lift_m=process.lift_m,
-        meta={"source": "mesh", "triangles": int(len(mesh.faces)), "bounds_m": np.asarray(mesh.bounds).tolist()},
-    )
+    meta = {"source": "mesh", "triangles": int(len(mesh.faces)), "bounds_m": np.asarray(mesh.bounds).tolist()}
+    return assemble_task(name, layers, process, meta, layer_height_m=h)

@@ -15,7 +15,7 @@ import numpy as np
 
 from armstone.task import outline as outlines
 from armstone.task import patterns
-from armstone.task.assemble import Placement, Process, check_crossings, make_layer
+from armstone.task.assemble import Placement, Process, assemble_task, check_crossings, make_layer
 from armstone.task.band import Band, fillet
 from armstone.task.outline import Outline
 from armstone.task.print_task import PrintTask
@@ -152,16 +152,8 @@ def parametric_task(
         z_top = (k + 1) * h
         xyz = np.column_stack([xy, np.full(len(xy), z_top + process.lift_m)])
         layers.append(make_layer(k, xyz, flags, process, placement, z_top_m=z_top, height_m=h))
-    return PrintTask(
-        name=name,
-        layers=layers,
-        bead_width_m=process.bead_width_m,
-        layer_height_m=h,
-        speed_mps=process.speed_mps,
-        spacing_m=process.spacing_m,
-        lift_m=process.lift_m,
-        meta={"source": "parametric", "centreline_length_m": band.length_m},
-    )
+    return assemble_task(name, layers, process, {"source": "parametric", "centreline_length_m": band.length_m},
+                         layer_height_m=h)
 
 
 # ---------------------------------------------------------------------------------------------
