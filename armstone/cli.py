@@ -340,13 +340,12 @@ def main(argv: list[str] | None = None) -> int:
         code = 130
     except typer.Exit as e:
         code = e.exit_code
-    except Exception as e:  # click usage errors
-        import click
-
-        if isinstance(e, click.exceptions.ClickException):
+    except Exception as e:  # click usage errors (an unknown option, a missing argument)
+        usage, abort = _click_errors()
+        if isinstance(e, usage):
             e.show()
             code = 2
-        elif isinstance(e, click.exceptions.Abort):
+        elif isinstance(e, abort):
             code = 130
         else:
             raise
@@ -354,6 +353,22 @@ def main(argv: list[str] | None = None) -> int:
         _mute_exit_prints()
         sys.exit(code)
     return code
+
+
+def _click_errors() -> tuple[tuple[type, ...], tuple[type, ...]]:
+    """Usage-error and abort classes of click and of the copy of click that typer >= 0.24 vendors."""
+    import importlib
+
+    usage: list[type] = []
+    abort: list[type] = [typer.Abort]
+    for name in ("typer._click.exceptions", "click.exceptions"):
+        try:
+            mod = importlib.import_module(name)
+        except ImportError:
+            continue
+        usage.extend(c for c in (getattr(mod, "ClickException", None),) if c is not None)
+        abort.extend(c for c in (getattr(mod, "Abort", None),) if c is not None)
+    return tuple(usage), tuple(abort)
 
 
 def _mute_exit_prints() -> None:

@@ -8,13 +8,14 @@ state and metrics; re-running a sweep runs only what is not in the store.
 A sweep file (``sweeps/*.yaml``)::
 
     pipeline: smoke
-    set: [simulate.duration_s=20]          # applies to every point
+    set: ["simulate.layers=[0]"]           # applies to every point
     product:                               # every combination of these
       simulate.mpc.mode: [quadratic, barrier, hybrid]
-      seed: "0:4"                          # a range: 0, 1, 2, 3
+      seed: "0:4"                          # a range: 0, 1, 2, 3 (a key without a stage: every
+                                           # stage that has it, here tcpp and simulate)
     zip:                                   # these vary together (equal lengths)
-      simulate.localisation.kind: [external, slam]
-      simulate.mpc.q_base: [20, 2]
+      simulate.mpc.region_sigma: [10, 25]
+      simulate.mpc.barrier_mu: [0.01, 0.005]
 """
 
 from __future__ import annotations

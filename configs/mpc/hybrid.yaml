@@ -1,4 +1,5 @@
-# Base reference as C_b with Q_b = 2 plus B_b (paper Sec. IV-B c, VI-A).
+# Base reference as C_b plus B_b (paper Sec. IV-B c, VI-A).
+# Q_b = 2 comes with the mode (base_weights: null in default.yaml), so a sweep that sets
+# simulate.mpc.mode gets each mode's own Q_b; set base_weights only to depart from the paper.
 mode: hybrid
-base_weights: [2.0, 2.0, 2.0]
 region_sigma: 25.0

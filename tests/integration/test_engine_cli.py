@@ -70,3 +70,14 @@ def test_run_stage_helper_runs_and_caches(tmp_path: Path) -> None:
     assert tot.load_json("total.json")["total"] == 2 * src.load_json("summary.json")["sum"]
     again = run_stage(demo_stages.SOURCE, {"units": 2, "n": 3}, {}, tmp_path)
     assert again.key == src.key and again.manifest["ended"] == src.manifest["ended"]
+
+
+def test_usage_errors_print_click_usage_and_exit_2_without_a_traceback(tmp_path: Path, inproc) -> None:
+    proj = make_project(tmp_path)
+    for args, says in ((["pipeline", "run", "demo", "--bogus"], "No such option: --bogus"),
+                       (["pipeline", "run"], "Missing argument"),
+                       (["nosuch"], "No such command 'nosuch'")):
+        code, out, err = inproc(args, proj)
+        assert code == 2, args
+        assert says in out + err and "Traceback" not in out + err, args
+    assert not (proj / ".armstone" / "artifacts").exists() or not any((proj / ".armstone" / "artifacts").iterdir())

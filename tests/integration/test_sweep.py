@@ -102,3 +102,21 @@ def test_smoke_pipeline_sweep_through_ray_matches_the_local_executor(tmp_path: P
         assert untimed(got[k]["evaluate"]) == untimed(want[k]["evaluate"])
         assert got[k]["plan"]["layer0.path_length"] == want[k]["plan"]["layer0.path_length"]
         assert got[k]["simulate"]["layer0.ee_mean_mm"] == want[k]["simulate"]["layer0.ee_mean_mm"]
+
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("sweep_file", sorted((REPO / "sweeps").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_sweep_file_gives_valid_points(sweep_file: Path, tmp_path: Path, inproc) -> None:
+    """Each point's overrides name real keys of its pipeline (a dry run resolves and validates them)."""
+    from armstone.pipeline.sweep import load_sweep_file
+
+    sweep = load_sweep_file(sweep_file)
+    assert len(sweep.points) > 1
+    for i in range(len(sweep.points)):
+        sets = [a for o in sweep.overrides(i) for a in ("--set", o)]
+        code, out, err = inproc(["pipeline", "run", sweep.pipeline, *sets, "--dry-run", "--store", str(tmp_path / "s"),
+                                 "--runs-dir", str(tmp_path / "r")], REPO)
+        assert code == 0, (sweep_file.name, sweep.overrides(i), err)
+    assert not (tmp_path / "s" / "artifacts").exists() or not any((tmp_path / "s" / "artifacts").iterdir())

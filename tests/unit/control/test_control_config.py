@@ -31,6 +31,16 @@ def test_mode_files_give_the_papers_base_weights(mode, w):
     assert MPCConfig(mode=mode).to_settings().w_base == (w, w, w)  # the same without the file
 
 
+@pytest.mark.parametrize("mode, w", [("quadratic", 20.0), ("hybrid", 2.0)])
+def test_overriding_the_mode_of_a_merged_mode_file_brings_that_modes_weight(mode, w):
+    """``--set simulate.mpc.mode=...`` (a sweep axis) on a pipeline that merged another mode's file."""
+    for other in ("quadratic", "barrier", "hybrid"):
+        cfg = yaml.safe_load((CONFIGS / "default.yaml").read_text())
+        cfg.update(yaml.safe_load((CONFIGS / f"{other}.yaml").read_text()))
+        cfg["mode"] = mode
+        assert MPCConfig.model_validate(cfg).to_settings().w_base == (w, w, w), other
+
+
 def test_every_default_file_key_is_a_field_with_its_default():
     cfg = yaml.safe_load((CONFIGS / "default.yaml").read_text())
     assert set(cfg) == set(MPCConfig.model_fields)
