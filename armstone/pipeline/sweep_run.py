@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from armstone.errors import ArmstoneError
 from armstone.pipeline.progress import Reporter
 from armstone.pipeline.runner import pipeline_keys
 from armstone.pipeline.runs import default_runs_dir
@@ -27,6 +28,12 @@ def run_stage_task(req: dict[str, Any]) -> dict[str, Any]:
     for k, v in req.get("env", {}).items():
         os.environ.setdefault(k, v)
     p = load_pipeline(Path(req["pipeline"]), registry(), req["overrides"])
+    key = pipeline_keys(p)[0][req["stage"]]
+    if key != req["stage_key"]:  # a config or pipeline file was edited after the sweep planned this run
+        raise ArmstoneError(
+            f"{req['stage']}: its files changed since the sweep started (key {req['stage_key'][:12]} planned, "
+            f"{key[:12]} now); run the sweep again to plan with the new files"
+        )
     if req.get("executor") == "ray":  # parallel work inside the stage goes to the same cluster
         from armstone.pipeline.ray_executor import RayExecutor
 
@@ -123,6 +130,9 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, executor: str 
         def finish_point(pt: PointState, err: str | None) -> None:
             if pt.state != "pending":
                 return
+            missing = [st for st in pipelines[pt.index].stages if not store.has(pt.keys[st])] if err is None else []
+            if missing:  # a worker reported success but its artifact is not in the store
+                err = f"{missing[0]}: artifact {pt.keys[missing[0]][:12]} is not in the store {store.root}"
             if err is None:
                 pt.state = "done"
                 for st in pipelines[pt.index].stages:

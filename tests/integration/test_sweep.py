@@ -120,3 +120,27 @@ def test_every_shipped_sweep_file_gives_valid_points(sweep_file: Path, tmp_path:
                                  "--runs-dir", str(tmp_path / "r")], REPO)
         assert code == 0, (sweep_file.name, sweep.overrides(i), err)
     assert not (tmp_path / "s" / "artifacts").exists() or not any((tmp_path / "s" / "artifacts").iterdir())
+
+
+def test_a_worker_refuses_a_stage_whose_files_changed_after_the_sweep_planned_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The driver looks for the key it planned; a worker must not write another one in its place."""
+    from armstone.errors import ArmstoneError
+    from armstone.pipeline.runner import pipeline_keys
+    from armstone.pipeline.spec import load_pipeline
+    from armstone.pipeline.sweep_run import run_stage_task
+    from armstone.stages import registry
+
+    monkeypatch.setenv("ARMSTONE_PLUGINS", "demo_stages")
+    proj = make_project(tmp_path / "proj")
+    monkeypatch.chdir(proj)
+    path = proj / "pipelines" / "demo.yaml"
+    planned = pipeline_keys(load_pipeline(path, registry(), []))[0]["source"]
+    req = {"pipeline": str(path), "overrides": [], "stage": "source", "stage_key": planned, "store": str(tmp_path / "s")}
+    (proj / "configs" / "source.yaml").write_text("n: 5\noffset_m: 3 cm\n")  # edited mid-sweep
+    with pytest.raises(ArmstoneError, match="changed since the sweep started"):
+        run_stage_task(req)
+    assert not (tmp_path / "s" / "artifacts").exists() or not any((tmp_path / "s" / "artifacts").iterdir())
+    (proj / "configs" / "source.yaml").write_text("n: 4\noffset_m: 3 cm\n")
+    assert run_stage_task(req)["key"] == planned
