@@ -149,7 +149,13 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, executor: str 
             if not remaining[pt.index]:
                 finish_point(pt, None)
 
+        to_run, ran = len(tasks) - len(done), [0]
+
         def on_done(t: Task, err: BaseException | None) -> None:
+            ran[0] += 1
+            if reporter.plain:  # the points bar can sit still for minutes; a log shows each finished run
+                reporter.line(f"    {t.stage} {t.key[:12]} {'done' if err is None else 'failed'} "
+                              f"({ran[0]}/{to_run} stage runs)")
             for i in sorted(t.points):
                 pt = points[i]
                 if err is not None:

@@ -27,6 +27,7 @@ def test_local_sweep_shares_stages_and_writes_results(tmp_path: Path) -> None:
     r = cli(["sweep", "demo", *AXES], proj)
     assert r.returncode == 0, r.stderr
     assert "4 point(s), 6 unique stage run(s), 0 already in the store" in r.stdout
+    assert "(6/6 stage runs)" in r.stdout  # not a terminal: a plain line for each finished run
     assert all(p["state"] == "done" for p in _points(proj))
     (folder,) = list((proj / "runs" / "sweeps").iterdir())
     rows = list(csv.DictReader((folder / "results.csv").open()))
