@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from armstone.pipeline.yamlsrc import walk
-
 _MAX_REASONS = 3
 
 
@@ -15,17 +13,27 @@ def _short(v: Any) -> str:
 
 
 def config_changes(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
-    """'config key a.b changed (1 -> 2)' for every differing leaf (added and removed too)."""
-    a = {".".join(map(str, p)): v for p, v in walk(old)}
-    b = {".".join(map(str, p)): v for p, v in walk(new)}
+    """'config key a.b changed (1 -> 2)' for every differing key (added and removed too).
+
+    Mappings are compared key by key; anything else (a number, a list, null) is one value, so
+    ``[2, 2, 2] -> null`` reads as one change, not as three removed items.
+    """
     out: list[str] = []
-    for k in sorted(set(a) | set(b)):
-        if k not in a:
-            out.append(f"config key {k} added ({_short(b[k])})")
-        elif k not in b:
-            out.append(f"config key {k} removed (was {_short(a[k])})")
-        elif a[k] != b[k]:
-            out.append(f"config key {k} changed ({_short(a[k])} -> {_short(b[k])})")
+
+    def diff(a: Any, b: Any, path: str) -> None:
+        if isinstance(a, dict) and isinstance(b, dict):
+            for k in sorted(set(a) | set(b), key=str):
+                sub = f"{path}.{k}" if path else str(k)
+                if k not in a:
+                    out.append(f"config key {sub} added ({_short(b[k])})")
+                elif k not in b:
+                    out.append(f"config key {sub} removed (was {_short(a[k])})")
+                else:
+                    diff(a[k], b[k], sub)
+        elif a != b:
+            out.append(f"config key {path} changed ({_short(a)} -> {_short(b)})")
+
+    diff(old, new, "")
     return out
 
 

@@ -7,7 +7,6 @@ the file and line that set it. Merging keeps the location of the value that won.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -109,18 +108,6 @@ def load_located(path: Path, shown_as: str | None = None) -> Located:
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", file=name) from exc
     return parse_located(text, name)
-
-
-def walk(data: Any, path: KeyPath = ()) -> Iterator[tuple[KeyPath, Any]]:
-    """Every (key path, leaf value) in nested dicts and lists."""
-    if isinstance(data, Mapping) and data:
-        for k, v in data.items():
-            yield from walk(v, (*path, k))
-    elif isinstance(data, list) and data:
-        for i, v in enumerate(data):
-            yield from walk(v, (*path, i))
-    else:
-        yield path, data
 
 
 def merge_into(base: Located, top: Located, at: KeyPath = ()) -> None:
