@@ -44,7 +44,7 @@ def validation_problems(exc: ValidationError, located: Located, model: type[Base
             msg = "required key is missing"
         else:
             msg = str(e["msg"]).removeprefix("Value error, ")
-            if "input" in e and not isinstance(e["input"], dict | list):
+            if "input" in e and not isinstance(e["input"], dict | list) and f"got {e['input']!r}" not in msg:
                 msg += f" (got {e['input']!r})"
         if (path, msg) in seen:
             continue

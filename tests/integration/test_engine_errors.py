@@ -48,6 +48,7 @@ def test_error_in_an_included_config_file_names_that_file(tmp_path: Path, inproc
     ("source.sed=3", "--set:1: source.sed: no key 'sed' in the stage's config; did you mean 'seed'?"),
     ("nosuchstage.x=1", "--set:1: nosuchstage.x: names no stage of this pipeline and no key of any stage"),
     ("total.scale=abc", "--set:1: total.scale: Input should be a valid number"),
+    ("source.offset_m=abc", "--set:1: source.offset_m: expected a number in m or a string like '1.5 cm', got 'abc'\n"),
     ("total", "--set:1: expected KEY.PATH=VALUE"),
 ])
 def test_bad_overrides_are_located(override: str, expected: str, tmp_path: Path, inproc) -> None:
