@@ -30,23 +30,6 @@ def _median_time(fn, repeats: int) -> tuple[float, object]:
     return statistics.median(times), out
 
 
-def _exact_first_order(volume, x, y, yaw, length, width) -> np.ndarray:
-    import shapely
-
-    seg = volume.segments()
-    polys = shapely.buffer(shapely.linestrings(np.stack([seg.p0, seg.p1], axis=1)), volume.width_m / 2, quad_segs=8)
-    tree = shapely.STRtree(polys)
-    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [length / 2, width / 2]
-    rects = []
-    for xi, yi, th in zip(x, y, yaw):
-        c, s = math.cos(th), math.sin(th)
-        rects.append(shapely.Polygon(corners @ np.array([[c, s], [-s, c]]) + [xi, yi]))
-    hit_rect, hit_seg = tree.query(rects, predicate="intersects")
-    out = np.full(len(x), np.inf)
-    np.minimum.at(out, hit_rect, seg.order0[hit_seg])
-    return out
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -55,6 +38,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from armstone.task import PrintedVolume, bowtie_task, order
+    from armstone.task.footprint import exact_first_order
     from armstone.task.mesh_export import volume_mesh
 
     length, width = 0.8, 0.62
@@ -73,7 +57,7 @@ def main() -> None:
     yaw = rng.uniform(-math.pi, math.pi, n)
     o = order(rng.integers(0, 5, n), rng.uniform(0, task.layers[0].length_m, n))
     m = args.exact
-    exact = _exact_first_order(volume, x[:m], y[:m], yaw[:m], length, width)
+    exact = exact_first_order(volume, x[:m], y[:m], yaw[:m], length, width)
     hits = exact < o[:m]
 
     for resolution, bins in ((0.01, 90), (0.02, 45)):

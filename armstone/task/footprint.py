@@ -295,3 +295,32 @@ class FootprintMap:
         return rectangle_clearance(
             self._volume, self.length_m, self.width_m, x, y, yaw, order, max_m, cache=self
         )
+
+
+def exact_first_order(
+    volume: PrintedVolume, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, length_m: float, width_m: float
+) -> np.ndarray:
+    """The exact answer :meth:`FootprintMap.first_order` bounds from below, for checks and benchmarks.
+
+    The earliest order (segment start) of any bead segment, dilated by the bead half-width, that
+    the ``length_m`` x ``width_m`` rectangle at each pose intersects (shapely, a polygon per pose:
+    milliseconds a pose, so only for validation).
+
+    Returns
+    -------
+    ndarray, shape (n,); ``inf`` where the rectangle touches no material
+    """
+    import shapely
+
+    seg = volume.segments()
+    polys = shapely.buffer(shapely.linestrings(np.stack([seg.p0, seg.p1], axis=1)), volume.width_m / 2, quad_segs=8)
+    tree = shapely.STRtree(polys)
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [length_m / 2, width_m / 2]
+    rects = []
+    for xi, yi, th in zip(x, y, yaw):
+        c, s = math.cos(th), math.sin(th)
+        rects.append(shapely.Polygon(corners @ np.array([[c, s], [-s, c]]) + [xi, yi]))
+    hit_rect, hit_seg = tree.query(rects, predicate="intersects")
+    out = np.full(len(x), np.inf)
+    np.minimum.at(out, hit_rect, seg.order0[hit_seg])
+    return out

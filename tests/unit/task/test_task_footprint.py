@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from armstone.task import ORDER_STRIDE, PrintedVolume, order
+from armstone.task import ORDER_STRIDE, PrintedVolume, footprint, order
 from armstone.task.outline import arc, bowtie
 from armstone.task.parametric import PAPER_PATTERN, PAPER_PROCESS, parametric_task
 
@@ -15,21 +15,7 @@ BASE_L, BASE_W = 0.8, 0.62
 
 
 def exact_first_order(vol: PrintedVolume, x, y, yaw, length=BASE_L, width=BASE_W) -> np.ndarray:
-    """Earliest order (segment start) of any bead segment polygon the exact rectangle intersects."""
-    import shapely
-
-    seg = vol.segments()
-    polys = shapely.buffer(shapely.linestrings(np.stack([seg.p0, seg.p1], axis=1)), vol.width_m / 2, quad_segs=8)
-    tree = shapely.STRtree(polys)
-    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [length / 2, width / 2]
-    rects = []
-    for xi, yi, th in zip(x, y, yaw):
-        c, s = math.cos(th), math.sin(th)
-        rects.append(shapely.Polygon(corners @ np.array([[c, s], [-s, c]]) + [xi, yi]))
-    hit_rect, hit_seg = tree.query(rects, predicate="intersects")
-    out = np.full(len(x), np.inf)
-    np.minimum.at(out, hit_rect, seg.order0[hit_seg])
-    return out
+    return footprint.exact_first_order(vol, x, y, yaw, length, width)
 
 
 @pytest.fixture(scope="module")
