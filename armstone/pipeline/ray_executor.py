@@ -1,14 +1,15 @@
-"""Ray as an executor: ``ctx.map`` inside stages, and the unique stage runs of a sweep.
+"""Ray as an executor: ``ctx.map`` inside stages on a local Ray instance or a running cluster.
 
-``address=None`` starts a local Ray instance for this process (stopped on close); otherwise it
-joins the cluster at ``address``. Every worker must see the same store path (a shared file
-system on a real cluster). Ray retries a task whose worker died; the store's atomic commits mean
-a lost worker's partial artifact is never trusted, and its finished checkpoint units are reused.
+``address=None`` starts a local Ray instance for this process, listening on loopback only
+(stopped on close); otherwise it joins the cluster at ``address`` as :mod:`ray_connect
+<armstone.pipeline.ray_connect>` explains (token authentication included). Ray retries a task
+whose worker died. Sweeps use :mod:`armstone.pipeline.sweep_ray` on top of the same connection.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
@@ -17,37 +18,53 @@ from armstone.pipeline.executor import default_workers
 _RETRIES = 3
 
 
-def _init(address: str | None, workers: int | None, env: dict[str, str] | None = None) -> bool:
-    """Connect to (or start) Ray; True if this call started it."""
-    import ray
+def driver_env() -> dict[str, str]:
+    """Variables a worker needs from the driver's environment (plugins and where they import from)."""
+    return {k: v for k, v in os.environ.items() if k in ("ARMSTONE_PLUGINS", "PYTHONPATH")}
 
-    if ray.is_initialized():
+
+def ray_init(address: str | None, workers: int | None, env: dict[str, str] | None = None) -> bool:
+    """Connect to (or start) Ray; True if this call started it.
+
+    Ray is imported only after the connection is prepared: some of its settings are read at import.
+    """
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
         return False
-    env = env if env is not None else {k: v for k, v in os.environ.items() if k in ("ARMSTONE_PLUGINS", "PYTHONPATH")}
-    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
-    if env:
-        kwargs["runtime_env"] = {"env_vars": env}
+    from armstone.pipeline.ray_connect import join, start_local
+
+    env = driver_env() if env is None else env
     if address:
-        ray.init(address=address, **kwargs)
+        join(address, env)
     else:
-        ray.init(num_cpus=workers or default_workers(), **kwargs)
+        start_local(workers or default_workers(), env)
     return True
 
 
 class RayExecutor:
-    """``map(fn, items)`` as Ray tasks, all submitted at once; results in item order as they finish."""
+    """``map(fn, items)`` as Ray tasks, all submitted at once; results in item order as they finish.
 
-    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+    With an ``address``, the cluster is joined here, so a wrong address or a missing token is
+    reported before any stage runs; a local instance starts on the first ``map``. ``node`` (a Ray
+    node id) keeps every task on that node: a shipped stage's items name files only its node has.
+    """
+
+    def __init__(self, address: str | None = None, workers: int | None = None, node: str | None = None) -> None:
         self.address = address
         self.workers = workers or default_workers()
-        self._started: bool | None = None
+        self.node = node
+        self._started: bool | None = ray_init(address, self.workers) if address else None
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         import ray
 
         if self._started is None:
-            self._started = _init(self.address, self.workers)
+            self._started = ray_init(self.address, self.workers)
         remote = ray.remote(max_retries=_RETRIES)(fn)
+        if self.node is not None:
+            from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+            remote = remote.options(scheduling_strategy=NodeAffinitySchedulingStrategy(self.node, soft=False))
         refs = [remote.remote(x) for x in items]
         return (ray.get(ref) for ref in refs)
 
@@ -57,40 +74,3 @@ class RayExecutor:
 
             ray.shutdown()
         self._started = None
-
-
-class RaySweepBackend:
-    """Submits :func:`armstone.pipeline.sweep_run.run_stage_task` requests to Ray."""
-
-    def __init__(self, address: str | None, workers: int | None, env: dict[str, str]) -> None:
-        import ray
-
-        from armstone.pipeline.sweep_run import run_stage_task
-
-        self._started = _init(address, workers, env)
-        self._task = ray.remote(max_retries=_RETRIES, retry_exceptions=False)(run_stage_task)
-        self._refs: dict[str, Any] = {}
-
-    def submit(self, req: dict[str, Any]) -> str:
-        self._refs[req["stage_key"]] = self._task.remote(req)
-        return req["stage_key"]
-
-    def wait(self, handles: list[str]) -> tuple[list[tuple[str, BaseException | None]], list[str]]:
-        import ray
-
-        by_ref = {self._refs[h]: h for h in handles}
-        ready, rest = ray.wait(list(by_ref), num_returns=1)
-        out: list[tuple[str, BaseException | None]] = []
-        for ref in ready:
-            try:
-                ray.get(ref)
-                out.append((by_ref[ref], None))
-            except Exception as exc:  # the task raised, or its worker died more often than retried
-                out.append((by_ref[ref], exc))
-        return out, [by_ref[r] for r in rest]
-
-    def close(self) -> None:
-        if self._started:
-            import ray
-
-            ray.shutdown()

@@ -128,6 +128,7 @@ class PointState:
     state: str = "pending"  # pending | done | failed
     error: str = ""
     metrics: dict[str, dict[str, float]] = field(default_factory=dict)
+    nodes: dict[str, str] = field(default_factory=dict)  # stage -> node that made it, in pipeline order
 
 
 class SweepFolder:
@@ -142,10 +143,29 @@ class SweepFolder:
     def write_point(self, p: PointState) -> None:
         write_json_atomic(self.dir / "points" / f"{p.index:04d}.json", {
             "index": p.index, "values": p.values, "state": p.state, "error": p.error, "keys": p.keys,
-            "metrics": p.metrics})
+            "nodes": [[st, node] for st, node in p.nodes.items()], "metrics": p.metrics})
 
     def read_points(self) -> list[dict[str, Any]]:
         return [json.loads(f.read_text()) for f in sorted((self.dir / "points").glob("*.json"))]
+
+    def write_stage_run(self, record: dict[str, Any]) -> None:
+        """Where and how one unique stage run went (``stage``, ``key``, ``node``, ``state``...)."""
+        write_json_atomic(self.dir / "stage_runs" / f"{record['key']}.json", record)
+
+    def read_stage_runs(self) -> dict[str, dict[str, Any]]:
+        """Every stage run recorded so far, by key (earlier invocations of the sweep included)."""
+        return read_stage_runs(self.dir)
+
+
+def read_stage_runs(folder: Path) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for f in sorted((folder / "stage_runs").glob("*.json")):
+        try:
+            rec = json.loads(f.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        out[rec["key"]] = rec
+    return out
 
 
 def plan_tasks(points: list[PointState], pipelines: list[Any]) -> dict[str, Task]:
@@ -161,12 +181,13 @@ def plan_tasks(points: list[PointState], pipelines: list[Any]) -> dict[str, Task
 
 
 def schedule(tasks: dict[str, Task], done: set[str], submit: Callable[[Task], Any],
-             wait: Callable[[list[Any]], tuple[list[tuple[Any, BaseException | None]], list[Any]]],
-             on_done: Callable[[Task, BaseException | None], None]) -> None:
+             wait: Callable[[list[Any]], tuple[list[tuple[Any, Any, BaseException | None]], list[Any]]],
+             on_done: Callable[[Task, Any, BaseException | None], None]) -> None:
     """Run every task whose dependencies are done, as they become ready, until none is left.
 
-    ``submit(task) -> handle``; ``wait(handles) -> (finished [(handle, error or None)], still running)``.
-    A failed task fails every task that depends on it (reported through ``on_done``).
+    ``submit(task) -> handle``; ``wait(handles) -> (finished [(handle, result, error or None)], still
+    running)``. A task that fails, or cannot even be submitted, fails every task that depends on it;
+    ``on_done(task, result, error)`` hears of each.
     """
     failed: set[str] = set()
     running: dict[Any, Task] = {}
@@ -176,20 +197,24 @@ def schedule(tasks: dict[str, Task], done: set[str], submit: Callable[[Task], An
             if t.deps & failed:
                 failed.add(k)
                 del pending[k]
-                on_done(t, RuntimeError(f"an input of {t.stage} failed"))
+                on_done(t, None, RuntimeError(f"an input of {t.stage} failed"))
             elif t.deps <= done:
-                running[submit(t)] = t
                 del pending[k]
+                try:
+                    running[submit(t)] = t
+                except Exception as exc:  # e.g. an input file edited since planning, in ship mode
+                    failed.add(k)
+                    on_done(t, None, exc)
         if not running:
             if pending:  # only unreachable tasks left
                 for k, t in pending.items():
-                    on_done(t, RuntimeError(f"inputs of {t.stage} never became ready"))
+                    on_done(t, None, RuntimeError(f"inputs of {t.stage} never became ready"))
             break
         finished, _ = wait(list(running))
-        for handle, err in finished:
+        for handle, result, err in finished:
             t = running.pop(handle)
             if err is None:
                 done.add(t.key)
             else:
                 failed.add(t.key)
-            on_done(t, err)
+            on_done(t, result, err)

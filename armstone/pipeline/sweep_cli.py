@@ -42,8 +42,9 @@ def sweep_run(
     zip_: Annotated[list[str], typer.Option("--zip", help="KEY.PATH=V1,V2 varied together with other --zip axes")] = [],
     sets: Annotated[list[str], typer.Option("--set", help="override for every point")] = [],
     name: Annotated[Optional[str], typer.Option("--name", help="sweep name (default: pipeline and a hash)")] = None,
-    executor: Annotated[str, typer.Option("--executor", help="local (process pool) or ray")] = "local",
-    address: Annotated[Optional[str], typer.Option("--address", help="Ray cluster address; none starts a local one")] = None,
+    executor: Annotated[Optional[str], typer.Option("--executor", help="local (process pool, the default) or ray (the default with --address)")] = None,
+    address: Annotated[Optional[str], typer.Option("--address", help="Ray cluster address HOST:PORT (what `ray start --head` printed); none starts a local one")] = None,
+    store_mode: Annotated[str, typer.Option("--store-mode", help="how Ray workers reach the store: shared (they see its path), ship (through Ray's object store, no shared file system) or auto (probe)")] = "auto",
     workers: Annotated[Optional[int], typer.Option("--workers", help="parallel stage runs")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q")] = False,
     store: Annotated[Optional[Path], typer.Option("--store")] = None,
@@ -53,13 +54,21 @@ def sweep_run(
     from armstone.errors import InputError
     from armstone.pipeline.progress import Reporter
     from armstone.pipeline.store import default_store_root
+    from armstone.pipeline.sweep_ray import STORE_MODES
     from armstone.pipeline.sweep_run import run_sweep
+    from armstone.stages import registry
 
+    executor = executor or ("ray" if address else "local")
     if executor not in ("local", "ray"):
         raise InputError(f"unknown executor {executor!r}; use local or ray", file="--executor")
+    if store_mode not in STORE_MODES:
+        raise InputError(f"unknown store mode {store_mode!r}; use {', '.join(STORE_MODES)}", file="--store-mode")
+    if address and executor != "ray":
+        raise InputError("--address names a Ray cluster, which the local executor does not use; drop one of them",
+                         file="--address")
     sw = _sweep(target, axis, zip_, sets, name)
-    folder = run_sweep(sw, (store or default_store_root()).resolve(), Reporter(quiet=quiet), executor, workers, address,
-                       runs_dir)
+    folder = run_sweep(sw, (store or default_store_root()).resolve(), Reporter(quiet=quiet), registry(), executor,
+                       workers, address, runs_dir, store_mode=store_mode)
     if any(p["state"] != "done" for p in folder.read_points()):
         raise typer.Exit(1)
 
@@ -84,19 +93,36 @@ def sweep_status(
         from armstone.errors import InputError
 
         raise InputError(f"no sweep {sweep_name!r} under {base}", file=target)
+    from armstone.pipeline.sweep import read_stage_runs
+
     spec = json.loads((folder / "sweep.json").read_text())
-    recs = {json.loads(f.read_text())["index"]: json.loads(f.read_text()) for f in (folder / "points").glob("*.json")}
+    recs = {r["index"]: r for r in (json.loads(f.read_text()) for f in (folder / "points").glob("*.json"))}
+    runs = read_stage_runs(folder)
     rows = [{"index": i, "values": v, "state": recs.get(i, {}).get("state", "pending"),
-             "error": recs.get(i, {}).get("error", "")} for i, v in enumerate(spec["points"])]
+             "error": recs.get(i, {}).get("error", ""), "nodes": _nodes(recs.get(i, {}), runs)}
+            for i, v in enumerate(spec["points"])]
     if json_out:
         typer.echo(json.dumps(rows, indent=2))
     else:
         for r in rows:
             typer.echo(f"{r['index']:4d}  {r['state']:<8} {json.dumps(r['values'])}" + (f"  {r['error']}" if r["error"] else ""))
+            if r["nodes"]:
+                typer.echo("        ran on: " + ", ".join(f"{st} {node}" for st, node in r["nodes"].items()))
         counts = {s: sum(r["state"] == s for r in rows) for s in ("done", "failed", "pending")}
         typer.echo(f"{spec['name']}: " + ", ".join(f"{n} {s}" for s, n in counts.items()) + f"; results in {folder}")
     if any(r["state"] != "done" for r in rows):
         raise typer.Exit(1)
+
+
+def _nodes(point: dict[str, Any], runs: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """Stage -> the node that made it ("store": it was in the store before; "-": not run yet)."""
+    out = {st: node for st, node in point.get("nodes") or []}  # in pipeline order
+    for st, key in (point.get("keys") or {}).items():
+        rec = runs.get(key)
+        if rec is not None:
+            out[st] = rec["node"] if rec.get("state") == "done" else f"{rec.get('node', '-')} (failed)"
+        out.setdefault(st, "-")
+    return out
 
 
 def register(app: typer.Typer) -> None:

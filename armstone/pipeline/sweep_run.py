@@ -1,48 +1,31 @@
-"""Run a sweep's unique stages on a local process pool or on Ray, then gather its results."""
+"""Run a sweep's unique stages on a local process pool or on Ray, then gather its results.
+
+Each unique stage run is recorded in ``stage_runs/<key>.json`` of the sweep folder (its node, state
+and, in ship mode, the bytes and seconds moved), and each point's record names the node that made
+each of its stages (``store`` for one that was already in the store).
+"""
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
-import os
+import socket
+import time
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from armstone.errors import ArmstoneError
+from armstone.errors import InputError
 from armstone.pipeline.progress import Reporter
 from armstone.pipeline.runner import pipeline_keys
 from armstone.pipeline.runs import default_runs_dir
-from armstone.pipeline.spec import find_pipeline, load_pipeline
+from armstone.pipeline.spec import Pipeline, find_pipeline, load_pipeline
+from armstone.pipeline.stage import StageDef
 from armstone.pipeline.store import Store
 from armstone.pipeline.sweep import PointState, Sweep, SweepFolder, Task, plan_tasks, schedule
+from armstone.pipeline.sweep_worker import run_stage_task
 
 _MAX_RETRIES = 2
-
-
-def run_stage_task(req: dict[str, Any]) -> dict[str, Any]:
-    """Worker side: run one stage of one point's pipeline against the shared store."""
-    from armstone.pipeline.executor import LocalExecutor
-    from armstone.pipeline.runner import Runner
-    from armstone.stages import registry
-
-    for k, v in req.get("env", {}).items():
-        os.environ.setdefault(k, v)
-    p = load_pipeline(Path(req["pipeline"]), registry(), req["overrides"])
-    key = pipeline_keys(p)[0][req["stage"]]
-    if key != req["stage_key"]:  # a config or pipeline file was edited after the sweep planned this run
-        raise ArmstoneError(
-            f"{req['stage']}: its files changed since the sweep started (key {req['stage_key'][:12]} planned, "
-            f"{key[:12]} now); run the sweep again to plan with the new files"
-        )
-    if req.get("executor") == "ray":  # parallel work inside the stage goes to the same cluster
-        from armstone.pipeline.ray_executor import RayExecutor
-
-        inner: Any = RayExecutor(workers=req.get("workers", 1))
-    else:
-        inner = LocalExecutor(req.get("workers", 1))
-    runner = Runner(Store(Path(req["store"])), Reporter(quiet=True, plain=True), inner)
-    art = runner.run_stage(p, req["stage"])
-    return {"key": art.key, "metrics": art.metrics}
 
 
 class _LocalPool:
@@ -64,9 +47,12 @@ class _LocalPool:
         self.futures[key] = self.pool.submit(run_stage_task, req)
         return key
 
-    def wait(self, handles: list[str]) -> tuple[list[tuple[str, BaseException | None]], list[str]]:
+    def describe(self) -> str:
+        return f"{self.workers} worker(s)"
+
+    def wait(self, handles: list[str]) -> tuple[list[tuple[str, Any, BaseException | None]], list[str]]:
         finished, _ = cf.wait([self.futures[h] for h in handles], return_when=cf.FIRST_COMPLETED)
-        out: list[tuple[str, BaseException | None]] = []
+        out: list[tuple[str, Any, BaseException | None]] = []
         lost = False
         for h in handles:
             fut = self.futures[h]
@@ -74,18 +60,20 @@ class _LocalPool:
                 err = fut.exception()
                 if isinstance(err, cf.process.BrokenProcessPool):
                     lost = True
+                elif err is not None:
+                    out.append((h, None, err))
                 else:
-                    out.append((h, err))
+                    out.append((h, {**fut.result(), "node_label": _HOST}, None))
         if lost:  # a worker died: everything still on that pool is lost; its partial artifacts are never trusted
             self.pool.shutdown(wait=False, cancel_futures=True)
             self.pool = self._new()
-            reported = {h for h, _ in out}
+            reported = {h for h, _, _ in out}
             for h in handles:
                 if h in reported:
                     continue
                 self.tries[h] = self.tries.get(h, 0) + 1
                 if self.tries[h] > _MAX_RETRIES:
-                    out.append((h, RuntimeError(f"worker died {self.tries[h]} times running {self.requests[h]['stage']}")))
+                    out.append((h, None, RuntimeError(f"worker died {self.tries[h]} times running {self.requests[h]['stage']}")))
                 else:
                     self.submit(self.requests[h])
         return out, []
@@ -94,38 +82,63 @@ class _LocalPool:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, executor: str = "local", workers: int | None = None,
-              address: str | None = None, runs_dir: Path | None = None, inner_workers: int = 1) -> SweepFolder:
-    """Run every point not yet done; write per-point records, results.csv, summary.csv and plot.png."""
-    from armstone.pipeline.executor import default_workers
-    from armstone.pipeline.sweep_results import write_results
-    from armstone.stages import registry
+_HOST = socket.gethostname()
 
+
+def _resolved(p: Pipeline, stage: str, keys: dict[str, str]) -> dict[str, Any]:
+    """What ship mode sends instead of pipeline files: the stage as resolved here, and its inputs' keys."""
+    st = p.stages[stage]
+    return {
+        "kind": st.kind, "stage_def": st.stage, "config": st.config_json, "file_hashes": st.files,
+        "file_paths": {rel: str(Path(rel) if Path(rel).is_absolute() else p.root / rel) for rel in st.files},
+        "input_keys": {slot: ([keys[r] for r in ref] if isinstance(ref, list) else keys[ref])
+                       for slot, ref in sorted(st.inputs.items())},
+    }
+
+
+def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, registry: dict[str, StageDef], executor: str = "local",
+              workers: int | None = None, address: str | None = None, runs_dir: Path | None = None,
+              inner_workers: int = 1, store_mode: str = "auto") -> SweepFolder:
+    """Run every point not yet done; write per-point records, results.csv, summary.csv and plot.png.
+
+    ``store_mode`` (``shared``, ``ship`` or ``auto``) says how Ray workers reach the store
+    (:mod:`armstone.pipeline.sweep_ray`); the local pool always shares it.
+    """
+    from armstone.pipeline.executor import default_workers
+    from armstone.pipeline.ray_executor import driver_env
+    from armstone.pipeline.sweep_results import write_results
+
+    if executor == "local" and store_mode == "ship":
+        raise InputError("ship mode moves artifacts through Ray's object store; use it with --executor ray",
+                         file="--store-mode")
     path = find_pipeline(sweep.pipeline).resolve()
-    reg = registry()
-    pipelines = [load_pipeline(path, reg, sweep.overrides(i)) for i in range(len(sweep.points))]
+    pipelines = [load_pipeline(path, registry, sweep.overrides(i)) for i in range(len(sweep.points))]
     points = [PointState(i, sweep.points[i], pipeline_keys(p)[0]) for i, p in enumerate(pipelines)]
     tasks = plan_tasks(points, pipelines)
     store = Store(store_root, warn=reporter.warn)
     folder = SweepFolder(Path(runs_dir) if runs_dir else default_runs_dir(), sweep)
     done = {k for k in tasks if store.has(k)}
     workers = workers or default_workers()
-    env = {k: v for k, v in os.environ.items() if k in ("ARMSTONE_PLUGINS", "PYTHONPATH")}
+    env = driver_env()
+    if executor == "ray":
+        from armstone.pipeline.sweep_ray import RaySweepBackend
+
+        backend: Any = RaySweepBackend(store, address, workers, env, store_mode)
+    else:
+        backend = _LocalPool(workers)
     reporter.info(f"sweep {sweep.name}: {len(points)} point(s), {len(tasks)} unique stage run(s), "
-                  f"{len(done)} already in the store; {executor} executor, {workers} worker(s)")
+                  f"{len(done)} already in the store; {executor} executor, {backend.describe()}")
     remaining = {pt.index: {pt.keys[s] for s in pipelines[pt.index].stages} - done for pt in points}
+    runs = folder.read_stage_runs()
     failures: list[PointState] = []
 
     def request(t: Task) -> dict[str, Any]:
-        return {"pipeline": str(path), "overrides": sweep.overrides(t.point), "stage": t.stage, "stage_key": t.key,
-                "store": str(store.root), "env": env, "workers": inner_workers, "executor": executor}
+        req = {"pipeline": str(path), "overrides": sweep.overrides(t.point), "stage": t.stage, "stage_key": t.key,
+               "env": env, "workers": inner_workers, "executor": executor}
+        if getattr(backend, "mode", "shared") == "ship":
+            return {**req, "resolved": _resolved(pipelines[t.point], t.stage, points[t.point].keys)}
+        return {**req, "store": str(store.root), "registry": registry}
 
-    if executor == "ray":
-        from armstone.pipeline.ray_executor import RaySweepBackend
-
-        backend: Any = RaySweepBackend(address, workers, env)
-    else:
-        backend = _LocalPool(workers)
     with reporter.live(), reporter_points(reporter, len(points)) as bar:
         def finish_point(pt: PointState, err: str | None) -> None:
             if pt.state != "pending":
@@ -133,6 +146,8 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, executor: str 
             missing = [st for st in pipelines[pt.index].stages if not store.has(pt.keys[st])] if err is None else []
             if missing:  # a worker reported success but its artifact is not in the store
                 err = f"{missing[0]}: artifact {pt.keys[missing[0]][:12]} is not in the store {store.root}"
+            pt.nodes = {st: runs[pt.keys[st]]["node"] if runs.get(pt.keys[st], {}).get("state") == "done" else "store"
+                        for st in pipelines[pt.index].stages}
             if err is None:
                 pt.state = "done"
                 for st in pipelines[pt.index].stages:
@@ -148,14 +163,24 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, executor: str 
         for pt in points:
             if not remaining[pt.index]:
                 finish_point(pt, None)
+            else:  # `sweep status` shows its keys, and where each stage ran, while the sweep runs
+                pt.nodes = {st: "store" if pt.keys[st] in done else "-" for st in pipelines[pt.index].stages}
+                folder.write_point(pt)
 
         to_run, ran = len(tasks) - len(done), [0]
 
-        def on_done(t: Task, err: BaseException | None) -> None:
+        def on_done(t: Task, result: dict[str, Any] | None, err: BaseException | None) -> None:
             ran[0] += 1
-            if reporter.plain:  # the points bar can sit still for minutes; a log shows each finished run
-                reporter.line(f"    {t.stage} {t.key[:12]} {'done' if err is None else 'failed'} "
-                              f"({ran[0]}/{to_run} stage runs)")
+            node = (result or {}).get("node_label")
+            record = {"stage": t.stage, "key": t.key, "state": "done" if err is None else "failed", "node": node or "-",
+                      "time": datetime.now(timezone.utc).isoformat(timespec="seconds"), **_ship_figures(result)}
+            if err is not None:
+                record["error"] = f"{type(err).__name__}: {err}"
+            runs[t.key] = record
+            folder.write_stage_run(record)
+            # the points bar can sit still for minutes; a line for each finished run says where it ran
+            reporter.line(f"    {t.stage} {t.key[:12]} {record['state']}" + (f" on {node}" if node else "")
+                          + f" ({ran[0]}/{to_run} stage runs)")
             for i in sorted(t.points):
                 pt = points[i]
                 if err is not None:
@@ -165,16 +190,23 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, executor: str 
                 if not remaining[i]:
                     finish_point(pt, None)
 
+        t0 = time.perf_counter()
         try:
             schedule(tasks, done, lambda t: backend.submit(request(t)), backend.wait, on_done)
         finally:
             backend.close()
     write_results(folder, sweep)
     ok = sum(p.state == "done" for p in points)
-    reporter.info(f"sweep {sweep.name}: {ok}/{len(points)} point(s) done, {len(failures)} failed; results in {folder.dir}")
+    reporter.info(f"sweep {sweep.name}: {ok}/{len(points)} point(s) done, {len(failures)} failed in "
+                  f"{time.perf_counter() - t0:.0f} s; results in {folder.dir}")
     for pt in failures:
         reporter.error(f"  failed point {pt.index} {pt.values}: {pt.error}")
     return folder
+
+
+def _ship_figures(result: dict[str, Any] | None) -> dict[str, Any]:
+    ship = (result or {}).get("ship")
+    return {"ship": {k: round(v, 6) if isinstance(v, float) else v for k, v in ship.items()}} if ship else {}
 
 
 class reporter_points:  # noqa: N801 - a context manager used like a function

@@ -66,13 +66,13 @@ def test_local_worker_killed_mid_point_is_retried(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_ray_sweep_matches_local_and_survives_a_killed_worker(tmp_path: Path) -> None:
+def test_ray_sweep_matches_local_and_survives_a_killed_worker(tmp_path: Path, ray_env: dict) -> None:
     local = make_project(tmp_path / "local")
     assert cli(["sweep", "demo", *AXES], local).returncode == 0
     ray_proj = make_project(tmp_path / "ray")
     marker = tmp_path / "died"
     r = cli(["sweep", "demo", *AXES, "--set", f"source.die_once={marker}", "--executor", "ray", "--workers", "2"],
-            ray_proj, timeout=300)
+            ray_proj, timeout=300, extra_env=ray_env)
     assert r.returncode == 0, r.stderr
     assert marker.exists()
     want = _metrics(local)
@@ -84,7 +84,7 @@ def test_ray_sweep_matches_local_and_survives_a_killed_worker(tmp_path: Path) ->
 
 
 @pytest.mark.slow
-def test_smoke_pipeline_sweep_through_ray_matches_the_local_executor(tmp_path: Path) -> None:
+def test_smoke_pipeline_sweep_through_ray_matches_the_local_executor(tmp_path: Path, ray_env: dict) -> None:
     """The issue's test: a 2 x 2 sweep of the real smoke pipeline (one layer a point, to stay short)."""
     root = Path(__file__).resolve().parents[2]
     args = ["sweep", str(root / "pipelines" / "smoke.yaml"), "--axis", "simulate.mpc.mode=hybrid,quadratic",
@@ -94,7 +94,7 @@ def test_smoke_pipeline_sweep_through_ray_matches_the_local_executor(tmp_path: P
     ray_dir.mkdir()
     r = cli(args, local, timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    r = cli([*args, "--executor", "ray"], ray_dir, timeout=900)
+    r = cli([*args, "--executor", "ray"], ray_dir, timeout=900, extra_env=ray_env)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     want, got = _metrics(local), _metrics(ray_dir)
     assert got.keys() == want.keys() and len(want) == 4
@@ -130,7 +130,7 @@ def test_a_worker_refuses_a_stage_whose_files_changed_after_the_sweep_planned_it
     from armstone.errors import ArmstoneError
     from armstone.pipeline.runner import pipeline_keys
     from armstone.pipeline.spec import load_pipeline
-    from armstone.pipeline.sweep_run import run_stage_task
+    from armstone.pipeline.sweep_worker import run_stage_task
     from armstone.stages import registry
 
     monkeypatch.setenv("ARMSTONE_PLUGINS", "demo_stages")
@@ -138,7 +138,10 @@ def test_a_worker_refuses_a_stage_whose_files_changed_after_the_sweep_planned_it
     monkeypatch.chdir(proj)
     path = proj / "pipelines" / "demo.yaml"
     planned = pipeline_keys(load_pipeline(path, registry(), []))[0]["source"]
-    req = {"pipeline": str(path), "overrides": [], "stage": "source", "stage_key": planned, "store": str(tmp_path / "s")}
+    store = tmp_path / "s"
+    (store / "artifacts").mkdir(parents=True)
+    req = {"pipeline": str(path), "overrides": [], "stage": "source", "stage_key": planned, "store": str(store),
+           "registry": registry()}
     (proj / "configs" / "source.yaml").write_text("n: 5\noffset_m: 3 cm\n")  # edited mid-sweep
     with pytest.raises(ArmstoneError, match="changed since the sweep started"):
         run_stage_task(req)
