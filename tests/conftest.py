@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -30,3 +32,18 @@ def inproc(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
         return code, out, err
 
     return call
+
+
+@pytest.fixture
+def ray_env(tmp_path: Path):
+    """Variables that keep a test's Ray away from the user's: its own HOME (a local Ray writes
+    ~/.ray/auth_token there), Ray temp dir and matplotlib cache, and none of the user's RAY_* settings
+    (None removes a variable, for ``helpers.cli(..., extra_env=...)``)."""
+    ray_tmp = Path(tempfile.mkdtemp(prefix="ar"))  # short: Ray's socket paths live under it
+    for name in ("home", "mpl"):
+        (tmp_path / "ray-user" / name).mkdir(parents=True)
+    env: dict[str, str | None] = {k: None for k in os.environ if k.startswith("RAY_")}
+    env.update(HOME=str(tmp_path / "ray-user" / "home"), MPLCONFIGDIR=str(tmp_path / "ray-user" / "mpl"),
+               RAY_TMPDIR=str(ray_tmp))
+    yield env
+    shutil.rmtree(ray_tmp, ignore_errors=True)

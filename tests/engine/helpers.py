@@ -36,18 +36,25 @@ def make_project(root: Path, pipeline: str = DEMO_PIPELINE, name: str = "demo",
     return root
 
 
-def env() -> dict[str, str]:
+def env(extra: dict[str, str | None] | None = None) -> dict[str, str]:
+    """The CLI's environment: the demo stages registered, plus ``extra`` (None removes a variable)."""
     e = dict(os.environ)
     e["ARMSTONE_PLUGINS"] = "demo_stages"
     e["PYTHONPATH"] = os.pathsep.join([str(HERE), e.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     e.pop("ARMSTONE_STORE", None)
     e.pop("ARMSTONE_RUNS", None)
+    for k, v in (extra or {}).items():
+        if v is None:
+            e.pop(k, None)
+        else:
+            e[k] = v
     return e
 
 
-def cli(args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+def cli(args: list[str], cwd: Path, timeout: float = 120,
+        extra_env: dict[str, str | None] | None = None) -> subprocess.CompletedProcess[str]:
     """Run ``armstone ARGS`` in a subprocess (a fresh interpreter, as a user would)."""
-    return subprocess.run([sys.executable, "-m", "armstone", *args], cwd=cwd, env=env(), text=True,
+    return subprocess.run([sys.executable, "-m", "armstone", *args], cwd=cwd, env=env(extra_env), text=True,
                           capture_output=True, timeout=timeout)
 
 
