@@ -19,7 +19,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from armstone.pipeline.ray_executor import ray_init
 from armstone.pipeline.store import Store
 from armstone.pipeline.sweep_worker import run_shipped_stage, run_stage_task
 
@@ -57,11 +56,12 @@ class NodeLabels:
 class RaySweepBackend:
     """Submits stage requests to Ray; ``wait`` reports finished ones as (handle, result, error)."""
 
-    def __init__(self, store: Store, address: str | None, workers: int | None, env: dict[str, str],
-                 store_mode: str = "auto") -> None:
-        self._started = ray_init(address, workers, env)  # before `import ray`: Ray reads some settings at import
+    def __init__(self, store: Store, started: bool, store_mode: str = "auto") -> None:
+        """On a Ray already initialised (:func:`~armstone.pipeline.ray_executor.ray_init`; ``started``:
+        by this sweep, so ``close`` stops it)."""
         import ray
 
+        self._started = started
         self.label = NodeLabels()
         self.nodes = self.label.count()
         self.why = "as asked"

@@ -105,7 +105,7 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, registry: dict
     (:mod:`armstone.pipeline.sweep_ray`); the local pool always shares it.
     """
     from armstone.pipeline.executor import default_workers
-    from armstone.pipeline.ray_executor import driver_env
+    from armstone.pipeline.ray_executor import driver_env, ray_init
     from armstone.pipeline.sweep_results import write_results
 
     if executor == "local" and store_mode == "ship":
@@ -115,15 +115,23 @@ def run_sweep(sweep: Sweep, store_root: Path, reporter: Reporter, registry: dict
     pipelines = [load_pipeline(path, registry, sweep.overrides(i)) for i in range(len(sweep.points))]
     points = [PointState(i, sweep.points[i], pipeline_keys(p)[0]) for i, p in enumerate(pipelines)]
     tasks = plan_tasks(points, pipelines)
+    workers = workers or default_workers()
+    env = driver_env()
+    started = ray_init(address, workers, env) if executor == "ray" else False  # a bad address writes nothing
     store = Store(store_root, warn=reporter.warn)
     folder = SweepFolder(Path(runs_dir) if runs_dir else default_runs_dir(), sweep)
     done = {k for k in tasks if store.has(k)}
-    workers = workers or default_workers()
-    env = driver_env()
     if executor == "ray":
         from armstone.pipeline.sweep_ray import RaySweepBackend
 
-        backend: Any = RaySweepBackend(store, address, workers, env, store_mode)
+        try:
+            backend: Any = RaySweepBackend(store, started, store_mode)
+        except BaseException:
+            if started:
+                import ray
+
+                ray.shutdown()
+            raise
     else:
         backend = _LocalPool(workers)
     reporter.info(f"sweep {sweep.name}: {len(points)} point(s), {len(tasks)} unique stage run(s), "

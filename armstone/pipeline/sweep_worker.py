@@ -17,6 +17,7 @@ node once serves every later stage on that node; parallel work inside a shipped 
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -44,12 +45,9 @@ def ship_cache_root() -> Path:
 
 
 def node_id() -> str | None:
-    """The Ray node this process runs on (None outside Ray)."""
-    try:
-        import ray
-    except ImportError:  # pragma: no cover - ray is a dependency
-        return None
-    return ray.get_runtime_context().get_node_id() if ray.is_initialized() else None
+    """The Ray node this process runs on (None outside Ray; a local pool worker never imports Ray)."""
+    ray = sys.modules.get("ray")
+    return ray.get_runtime_context().get_node_id() if ray is not None and ray.is_initialized() else None
 
 
 def _setup(req: dict[str, Any], same_node: bool = False) -> Any:

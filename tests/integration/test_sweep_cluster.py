@@ -75,7 +75,7 @@ def test_a_failure_to_authenticate_is_one_clear_message(cluster: LoopbackCluster
     r = cli(["sweep", "demo", "--axis", "total.scale=1,2", "--address", "127.0.0.1:1"], proj,
             extra_env=_driver(cluster))
     assert r.returncode == 2 and "nothing listens on port 1" in r.stderr and "Traceback" not in r.stderr, r.stderr
-    assert not (proj / "runs" / "sweeps").exists() or not any((proj / "runs" / "sweeps").rglob("stage_runs/*.json"))
+    assert not (proj / "runs").exists() and not (proj / ".armstone").exists()  # nothing written
 
 
 def test_shared_mode_on_nodes_that_do_not_see_the_store_says_so(cluster: LoopbackCluster) -> None:
