@@ -1,7 +1,7 @@
 """The ``armstone`` command: parse arguments, call the engine, map exceptions to exit codes.
 
 Exit codes: 0 ok, 1 a stage failed (or status found stale stages), 2 usage or config error,
-3 metric regression, 130 interrupted.
+3 metric regression or a broken ``require:`` of the pipeline, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -80,11 +80,16 @@ def pipeline_run(
     from armstone.pipeline.progress import Reporter
     from armstone.pipeline.runner import Runner
 
+    from armstone.pipeline.requirements import broken_requirements
+
     p = _load(pipeline, sets)
     reporter = Reporter(quiet=quiet)
     ex = _executor(executor, workers, address)
-    Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only, dry_run=dry_run,
-                                                      runs_dir=runs_dir)
+    result = Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only,
+                                                               dry_run=dry_run, runs_dir=runs_dir)
+    broken = broken_requirements({n: st.require for n, st in p.stages.items()}, result.metrics)
+    if broken:
+        _fail(3, "\n".join(["the run finished, but its results break what the pipeline requires:", *broken]))
 
 
 def _executor(kind: str, workers: int | None, address: str | None) -> Any:

@@ -113,7 +113,10 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
                                      e.jitter.damping, e.jitter.fade_speed_radps), rd, rj)
     loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rl)
     settings = cfg.mpc.to_settings()
-    ctl = mpc_controller_for_layer(model, settings, ref, cfg.mpc.region_frame)
+    latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
+    measured = cfg.delay.compute == "measured"
+    ctl = mpc_controller_for_layer(model, settings, ref, cfg.mpc.region_frame, latency=latency,
+                                   base_rate_hz=cfg.drive.rate_hz, compute_from_solve_time=measured)
     timers = {}
     if shares:
         timers["plant_step"] = _Timed(plant, "step")
@@ -141,7 +144,8 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     try:
         trace = simulate_print_layer(ref, model, plant, loc, ctl, mpc_rate_hz=cfg.mpc_rate_hz,
                                      max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start,
-                                     meta={"mode": settings.base_mode})
+                                     meta={"mode": settings.base_mode}, latency=latency,
+                                     compute_from_solve_time=measured)
     finally:
         plant.close()
     # The loop's own wall time (run_layer measures it); the rest is set-up: placo's IK for the start
@@ -245,6 +249,10 @@ def cmd_jitter(args) -> None:
     results, traces = {}, {}
     for jitter in (False, True):
         cfg = _config("ideal", "quadratic")
+        if args.delay == "default":  # the paper measured the jitter on the robot, with its delays
+            from armstone.stages.simulate import DelayConfig
+
+            cfg.delay = DelayConfig()
         cfg.errors.jitter.enabled = jitter
         cfg.errors.jitter.amplitude_rad = list(np.asarray(cfg.errors.jitter.amplitude_rad) * args.scale)
         trace, m = run_once(cfg, ref, shares=False)
@@ -279,6 +287,8 @@ def main() -> None:
     a.add_argument("--modes", nargs="+", default=["quadratic", "barrier", "hybrid"])
     j = sub.add_parser("jitter")
     j.add_argument("--scale", type=float, default=1.0, help="multiply the configured jitter amplitudes")
+    j.add_argument("--delay", choices=["default", "none"], default="default",
+                   help="the loop's delays: the default config's (as on the robot the paper measured) or none")
     args = p.parse_args()
     {"timing": cmd_timing, "accuracy": cmd_accuracy, "jitter": cmd_jitter}[args.cmd](args)
 

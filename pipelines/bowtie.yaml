@@ -35,6 +35,8 @@ stages:
       - {include: configs/mpc/default.yaml, at: mpc}
       - {include: configs/mpc/hybrid.yaml, at: mpc}
       - {include: configs/sim/localisation/external.yaml, at: localisation}
+    # A diverged layer is still simulated, evaluated and reported; then the run exits 3.
+    require: ["layer*.diverged == 0"]
   evaluate:
     uses: evaluate
     inputs: {task: task, simulate: simulate, regions: regions, smooth: smooth}

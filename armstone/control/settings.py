@@ -16,6 +16,7 @@ BaseMode = Literal["quadratic", "barrier", "hybrid"]
 SolverName = Literal["banded", "riccati", "qp"]
 RegionFrame = Literal["world", "reference"]
 RegionForm = Literal["two_sided", "abs"]
+DelayCompensation = Literal["none", "predict"]
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,10 @@ class MPCSettings:
         Part of the horizon, from its start, over which ``max_ee_error_m`` is checked, s.
     max_cost : float
         Raise when the optimised cost exceeds this (a diverging solve).
+    delay_compensation : {"none", "predict"}
+        How the runtime treats the loop's delays: ``predict`` solves from the state predicted
+        where the next command acts and evaluates the policy time-shifted by the actuation delay
+        (:mod:`armstone.control.delay`); ``none`` acts on what it reads as if nothing were late.
     """
 
     horizon_s: float = 4.0
@@ -102,6 +107,7 @@ class MPCSettings:
     max_ee_error_m: float = 0.1
     tracking_window_s: float = 1.0
     max_cost: float = 1e8
+    delay_compensation: DelayCompensation = "predict"
 
     def __post_init__(self) -> None:
         if self.horizon_s <= 0 or self.n_intervals < 1:
@@ -118,6 +124,8 @@ class MPCSettings:
             raise ValueError(f"unknown region_form {self.region_form!r}")
         if self.solver not in ("banded", "riccati", "qp"):
             raise ValueError(f"unknown solver {self.solver!r}")
+        if self.delay_compensation not in ("none", "predict"):
+            raise ValueError(f"unknown delay_compensation {self.delay_compensation!r}")
         if len(self.w_base) != 3:
             raise ValueError("w_base has three entries (x, y, yaw)")
 

@@ -15,6 +15,7 @@ A pipeline file::
           - configs/tcpp/default.yaml  # merged in order, later wins
           - {include: configs/tcpp/fast.yaml, at: rrt}   # a file placed under a key
           - {seed: 3}                  # inline keys
+        require: ["layer*.success == 1"]   # judged after the run (armstone.pipeline.requirements)
 
 File paths are relative to the project root (the folder holding ``pipelines/``) or, failing that,
 to the pipeline file's folder.
@@ -35,6 +36,7 @@ from armstone.pipeline.errors import ConfigError
 from armstone.pipeline.files import file_fields
 from armstone.pipeline.fsutil import sha256_file
 from armstone.pipeline.overrides import Override, apply_overrides
+from armstone.pipeline.requirements import Requirement
 from armstone.pipeline.schema import schema_has, suggest
 from armstone.pipeline.stage import StageConfig, StageDef
 from armstone.pipeline.validation import validation_problems
@@ -49,6 +51,7 @@ class _StageEntry(BaseModel):
     config: str | dict[str, Any] | list[str | dict[str, Any]] = []
     inputs: dict[str, str | list[str]] = {}
     description: str = ""
+    require: list[str] = []
 
 
 class _PipelineFile(BaseModel):
@@ -76,6 +79,7 @@ class ResolvedStage:
     inputs: dict[str, str | list[str]]
     loc: Loc
     description: str = ""
+    require: list[Requirement] = field(default_factory=list)
 
     def upstream(self) -> list[str]:
         """Names of the stages this one reads, in input order."""
@@ -215,8 +219,14 @@ class _Resolver:
         config_json, files = self._files(name, model, merged)
         if config_json is None:
             return None
+        require = []
+        for i, text in enumerate(entry.require):
+            try:
+                require.append(Requirement.parse(name, text, doc.loc(("stages", name, "require", i)) or Loc(self.shown)))
+            except InputError as exc:
+                self.problems.append(exc)
         return ResolvedStage(name, entry.uses, stage, model, config_json, files, dict(entry.inputs), loc or Loc(self.shown),
-                             entry.description)
+                             entry.description, require)
 
     def _files(self, name: str, model: StageConfig, merged: Located) -> tuple[dict[str, Any] | None, dict[str, str]]:
         config_json = model.model_dump(mode="json")

@@ -16,6 +16,10 @@ A sweep file (``sweeps/*.yaml``)::
     zip:                                   # these vary together (equal lengths)
       simulate.mpc.region_sigma: [10, 25]
       simulate.mpc.barrier_mu: [0.01, 0.005]
+    plot:                                  # optional: metrics against an axis or a metric, a line
+      x: simulate.mpc.region_sigma         # per value of `series` (default: bars per point group)
+      series: simulate.mpc.mode
+      metrics: [evaluate.ee_mean_mm]
 """
 
 from __future__ import annotations
@@ -41,6 +45,13 @@ from armstone.pipeline.yamlsrc import load_located
 Values = list[Any] | str
 
 
+class SweepPlot(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    x: str = Field(description="axis or metric (STAGE.METRIC) on the horizontal axis")
+    series: str | None = Field(None, description="axis whose values each get a line")
+    metrics: list[str] = Field(default_factory=list, description="metrics drawn, a panel each (default: those that vary)")
+
+
 class SweepFile(BaseModel):
     model_config = ConfigDict(extra="forbid")
     name: str | None = Field(None, description="sweep name (default: the file's stem)")
@@ -48,6 +59,7 @@ class SweepFile(BaseModel):
     set: list[str] = Field(default_factory=list, description="overrides applied to every point")
     product: dict[str, Values] = Field(default_factory=dict, description="axes combined in full")
     zip: dict[str, Values] = Field(default_factory=dict, description="axes that vary together")
+    plot: SweepPlot | None = Field(None, description="how plot.png draws the results")
 
 
 def parse_values(spec: Values, where: str) -> list[Any]:
@@ -72,6 +84,7 @@ class Sweep:
     base: list[str]
     axes: list[str]
     points: list[dict[str, Any]]
+    plot: SweepPlot | None = None
 
     def overrides(self, i: int) -> list[str]:
         return [*self.base, *(f"{k}={_yaml_scalar(v)}" for k, v in self.points[i].items())]
@@ -106,7 +119,12 @@ def load_sweep_file(path: Path) -> Sweep:
         sf = SweepFile.model_validate(located.data)
     except ValidationError as exc:
         raise ConfigError(validation_problems(exc, located, SweepFile)) from exc
-    return build_sweep(sf.pipeline, sf.product, sf.zip, sf.set, sf.name or path.stem, str(path))
+    sweep = build_sweep(sf.pipeline, sf.product, sf.zip, sf.set, sf.name or path.stem, str(path))
+    if sf.plot is not None and sf.plot.series is not None and sf.plot.series not in sweep.axes:
+        raise InputError(f"plot.series {sf.plot.series!r} is not an axis of the sweep (axes: {', '.join(sweep.axes)})",
+                         file=str(path), line=(located.loc(("plot", "series")) or located.loc(())).line)
+    sweep.plot = sf.plot
+    return sweep
 
 
 @dataclass

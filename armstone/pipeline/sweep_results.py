@@ -50,7 +50,55 @@ def write_results(folder: Any, sweep: Any, plot_metrics: list[str] | None = None
                 std = math.sqrt(sum((v - mean) ** 2 for v in vals) / len(vals))
                 summary[g][m] = (mean, std, len(vals))
                 w.writerow([*g, m, f"{mean:.9g}", f"{std:.9g}", len(vals)])
-    _plot(folder, group_axes, summary, metric_names, plot_metrics)
+    plot = getattr(sweep, "plot", None)
+    if plot is not None:
+        _plot_lines(folder, plot, points, plot_metrics or plot.metrics or _varying(summary, metric_names))
+    else:
+        _plot(folder, group_axes, summary, metric_names, plot_metrics)
+
+
+def _number(v: Any) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _plot_lines(folder: Any, plot: Any, points: list[dict[str, Any]], metrics: list[str]) -> None:
+    """Each metric against ``plot.x`` (an axis or a metric), a line per ``plot.series`` value; mean over
+    the points that share both (seeds), their spread as error bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = [(p["values"], flatten(p["metrics"])) for p in points if p["state"] == "done"]
+    lines: dict[str, dict[float, list[dict[str, float]]]] = defaultdict(lambda: defaultdict(list))
+    for values, flat in done:
+        x = _number(values[plot.x]) if plot.x in values else flat.get(plot.x, math.nan)
+        if math.isfinite(x):
+            lines[str(values.get(plot.series, "")) if plot.series else ""][x].append(flat)
+    fig, axes = plt.subplots(1, max(len(metrics), 1), figsize=(4.2 * max(len(metrics), 1), 3.6), squeeze=False)
+    for ax, m in zip(axes[0], metrics):
+        for label, by_x in sorted(lines.items()):
+            xs = sorted(by_x)
+            vals = [[r[m] for r in by_x[x] if m in r and math.isfinite(r[m])] for x in xs]
+            keep = [i for i, v in enumerate(vals) if v]
+            mean = [sum(vals[i]) / len(vals[i]) for i in keep]
+            std = [math.sqrt(sum((v - mu) ** 2 for v in vals[i]) / len(vals[i])) for i, mu in zip(keep, mean)]
+            ax.errorbar([xs[i] for i in keep], mean, yerr=std, marker="o", capsize=3,
+                        label=f"{plot.series.split('.')[-1]} = {label}" if plot.series else None)
+        ax.set_xlabel(plot.x, fontsize=8)
+        ax.set_title(m, fontsize=9)
+        ax.grid(alpha=0.3)
+        if plot.series:
+            ax.legend(fontsize=7)
+    if not metrics:
+        axes[0][0].text(0.5, 0.5, "no metric varies across points", ha="center", va="center")
+        axes[0][0].set_axis_off()
+    fig.tight_layout()
+    fig.savefig(folder.dir / "plot.png", dpi=110, metadata={"Software": None})
+    plt.close(fig)
 
 
 def _varying(summary: dict[tuple[Any, ...], dict[str, tuple[float, float, int]]], names: list[str]) -> list[str]:

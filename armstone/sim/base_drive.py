@@ -85,6 +85,7 @@ class HolonomicBase:
         self.friction = friction
         self.slip = slip
         self.period_s = 1.0 / rate_hz
+        self.rate_hz = float(rate_hz)
         self.response_time_s = response_time_s
         self.v_max = (float(v_max_mps[0]), float(v_max_mps[1]))
         self.omega_max = float(omega_max_radps)
@@ -112,8 +113,7 @@ class HolonomicBase:
         self._target = [0.0] * 4
         self._speed = [0.0] * 4
         self._stuck = [True] * 4
-        self._next_control_s = 0.0
-        self._n_control = 0
+        self._slot: int | None = None
         self.command_body = np.zeros(3)
 
     @property
@@ -132,8 +132,8 @@ class HolonomicBase:
         Parameters
         ----------
         t_s : float
-            Time at the start of the step, s. The controller samples ``u_body`` when its period
-            has come round.
+            Time at the start of the step, s. The controller samples ``u_body`` on the first step
+            at or after each multiple of its period (the rule of ``armstone.sim.timeline.rate_ticks``).
         u_body : ndarray, shape (3,)
             Latest commanded ``(v_x, v_y, omega)``, base frame.
         dt_s : float
@@ -146,15 +146,14 @@ class HolonomicBase:
         v_odom : tuple of 3 float
             Body velocity the wheel encoders report (slip unseen).
         """
-        if t_s + 1e-9 >= self._next_control_s:
+        slot = math.floor(t_s * self.rate_hz + 1e-9)
+        if slot != self._slot:
+            self._slot = slot
             vx = min(max(float(u_body[0]), -self.v_max[0]), self.v_max[0])
             vy = min(max(float(u_body[1]), -self.v_max[1]), self.v_max[1])
             w = min(max(float(u_body[2]), -self.omega_max), self.omega_max)
             self.command_body = np.array([vx, vy, w])
             self._target = [float(v) for v in self._ik @ self.command_body]
-            while self._n_control * self.period_s <= t_s + 1e-9:
-                self._n_control += 1
-            self._next_control_s = self._n_control * self.period_s
         # Plain floats: four wheels a tick, 100 times a simulated second.
         fr = self.friction
         speed = self._speed

@@ -1,15 +1,21 @@
-"""The closed loop of one layer: localisation -> controller -> plant, at the policy rate.
+"""The closed loop of one layer: localisation -> controller -> plant, with the robot's delays.
 
-Each tick (100 Hz) the controller's policy is evaluated on the *estimated* state; on the MPC's
-ticks (30 Hz, on the tick at or after each multiple of 1/30 s) a new solve is made first. The plant
-applies the input for one tick and the localisation turns the new truth into the next estimate.
-The trace records the truth at the start of each tick with the input applied during it.
+Each tick (100 Hz) the controller's policy is evaluated on what the controller *reads*: the base
+estimate and the joint readings, each as old as its measurement delay. On the MPC's ticks (30 Hz,
+on the tick at or after each multiple of 1/30 s) a new solve is made first; its policy is in force
+a compute delay later (fixed, or the solve's own wall time), and no new solve starts while one is
+pending (the MPC's thread is busy). The first solve of a layer acts at once: the robot waits at
+rest for it before the print starts. Each command reaches its subsystem an actuation delay after
+it was sent: the arm's interface takes the latest command that has arrived at each tick, the base
+controller at its own rate (50 Hz, :class:`~armstone.sim.base_drive.HolonomicBase`). Delays count
+in whole ticks, rounded up (:class:`armstone.control.delay.LoopLatency`). With every delay zero
+the loop is the undelayed one, bit for bit.
+
+The trace records the truth at the start of each tick with the command *sent* during it.
 
 The loop stops with :class:`~armstone.sim.errors.SimulationDiverged`, carrying the trace so far,
 when the input or the state is not finite, the controller raises, or the true end-effector error
 exceeds ``max_ee_error_m`` (the reference left the arm's reach, or the controller lost it).
-
-Compute delay is not simulated: a solve made at ``t`` acts from ``t`` on, as if instantaneous.
 The solve times recorded are wall times on the machine running the simulation.
 """
 
@@ -22,6 +28,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from armstone.control.delay import LoopLatency, ticks_of
 from armstone.errors import ArmstoneError
 from armstone.sim.errors import SimulationDiverged
 from armstone.sim.plant import Plant
@@ -33,7 +40,7 @@ class Policy(Protocol):
     """A control law valid around the time it was solved for."""
 
     def evaluate(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Input ``u`` (9,) for state ``x`` (9,) at time ``t``."""
+        """Input ``u`` (3 + n,) to send at time ``t`` given the reading ``x`` (3 + n,)."""
 
 
 class ClosedLoopController(Protocol):
@@ -45,10 +52,10 @@ class ClosedLoopController(Protocol):
     barrier_names: Sequence[str]
 
     def reset(self, t: float, x: np.ndarray) -> None:
-        """Start a layer at ``t`` from state ``x = (x, y, yaw, q_1 .. q_6)``."""
+        """Start a layer at ``t`` from state ``x = (x, y, yaw, q_1 .. q_n)``."""
 
     def update(self, t: float, x: np.ndarray) -> Policy:
-        """Solve at ``t`` from the estimated state ``x``; return the new policy."""
+        """Solve at ``t`` from the reading ``x``; return the new policy."""
 
     def last_iterations(self) -> int:
         """Solver iterations of the last update."""
@@ -62,6 +69,77 @@ def mpc_ticks(t_s: np.ndarray, rate_hz: float) -> np.ndarray:
     return rate_ticks(t_s, rate_hz)
 
 
+class _Record:
+    """The layer's arrays, filled tick by tick, and the trace they make."""
+
+    def __init__(self, layer: int, timeline: LayerTimeline, n_joints: int, barrier_names: Sequence[str],
+                 update: np.ndarray, meta: dict[str, Any]) -> None:
+        n = len(timeline.t_s)
+        self.layer, self.tl, self.update = layer, timeline, update
+        self.barrier_names = list(barrier_names)
+        self.base_true = np.empty((n, 3))
+        self.base_est = np.empty((n, 3))
+        self.base_vel = np.zeros((n, 3))
+        self.q = np.empty((n, n_joints))
+        self.u = np.empty((n, 3 + n_joints))
+        self.ee = np.empty((n, 7))
+        self.barrier = np.full((n, len(self.barrier_names)), np.nan)
+        self.solve_time = np.full(n, np.nan)
+        self.iterations = np.zeros(n, dtype=np.int64)
+        self.solved = np.zeros(n, dtype=bool)
+        self.limit_hits = 0
+        self.waits: list[int] = []  # compute delay of each solve after the first, ticks
+        self.meta = meta
+        self.wall0 = time.perf_counter()
+
+    def trace(self, upto: int, status: str, message: str = "") -> SimTrace:
+        # Barrier values are written on solve ticks; each tick shows its last solve's.
+        last = np.maximum.accumulate(np.where(self.solved[:upto], np.arange(upto), 0))
+        if upto:
+            self.barrier[:upto] = self.barrier[last]
+        m = {**self.meta, "status": status, "message": message, "wall_time_s": time.perf_counter() - self.wall0,
+             "joint_limit_hits": self.limit_hits}
+        if self.waits and self.meta["delay_ticks"]["compute"] == "measured":
+            m["compute_ticks_median"] = float(np.median(self.waits))
+        sl, tl = slice(0, upto), self.tl
+        return SimTrace(
+            layer=self.layer, t_s=tl.t_s[sl], s_m=tl.s_m[sl], base_true=self.base_true[sl], base_est=self.base_est[sl],
+            base_ref=tl.base_ref[sl], region_r_minus=tl.region_r_minus[sl], region_r_plus=tl.region_r_plus[sl],
+            base_vel_true=self.base_vel[sl], q=self.q[sl], u_cmd=self.u[sl], ee_ref=tl.ee_ref[sl],
+            ee_true=self.ee[sl], extruding=tl.extruding[sl], barrier=self.barrier[sl],
+            barrier_names=self.barrier_names, mpc_update=self.solved[sl], solve_time_s=self.solve_time[sl],
+            iterations=self.iterations[sl], meta=m,
+        )
+
+
+def _solve(controller: ClosedLoopController, rec: _Record, k: int, t: float, x: np.ndarray,
+           diverged: Callable[[int, str, int], SimulationDiverged]) -> Policy:
+    """One controller update at tick ``k``, timed and recorded."""
+    w0 = time.perf_counter()
+    try:
+        policy = controller.update(t, x)
+    except ArmstoneError as exc:
+        raise diverged(k, f"the controller failed: {exc}", k) from exc
+    except (FloatingPointError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise diverged(k, f"the controller's solve failed: {type(exc).__name__}: {exc}", k) from exc
+    rec.solve_time[k] = time.perf_counter() - w0
+    rec.iterations[k] = controller.last_iterations()
+    rec.barrier[k] = controller.last_barrier()
+    rec.solved[k] = True
+    return policy
+
+
+def _tracking_lost(ee: np.ndarray, ref_xyz: np.ndarray, max_err2: float, max_ee_error_m: float) -> str | None:
+    d = ee[:3] - ref_xyz
+    err2 = float(d @ d)
+    if err2 <= max_err2:
+        return None
+    if not math.isfinite(err2):
+        return f"NaN or infinity in the true nozzle pose {ee.tolist()}"
+    return (f"end-effector error {err2 ** 0.5:.3f} m > max_ee_error_m = {max_ee_error_m:.3f} m: the arm cannot "
+            "follow the reference (the base left reach, or the controller lost it)")
+
+
 def run_layer(
     layer: int,
     plant: Plant,
@@ -73,6 +151,8 @@ def run_layer(
     *,
     mpc_rate_hz: float,
     max_ee_error_m: float,
+    latency: LoopLatency | None = None,
+    compute_from_solve_time: bool = False,
     meta: dict[str, Any] | None = None,
     on_progress: Callable[[float], None] | None = None,
     progress_every_s: float = 1.0,
@@ -92,12 +172,17 @@ def run_layer(
         References at the tick times; its ``t_s`` is the tick grid (uniform, the plant's ``dt``).
     base_start : ndarray, shape (3,)
         True base pose at the layer start.
-    q_start : ndarray, shape (6,)
+    q_start : ndarray, shape (n,)
         Arm joint positions at the layer start.
     mpc_rate_hz : float
         Solves a second (paper: 30 Hz).
     max_ee_error_m : float
         True end-effector error beyond which the loop is stopped as diverged.
+    latency : LoopLatency, optional
+        The robot's delays, in the plant's ticks; none when omitted.
+    compute_from_solve_time : bool
+        The compute delay of each solve is its own measured wall time (rounded up to a tick)
+        instead of ``latency.compute``; the trace then depends on the machine.
     meta : dict, optional
         Copied into the trace's ``meta``.
     on_progress : callable, optional
@@ -115,97 +200,78 @@ def run_layer(
     t_grid = timeline.t_s
     n = len(t_grid)
     dt = plant.dt
-    nb = len(controller.barrier_names)
-    base_true = np.empty((n, 3))
-    base_est = np.empty((n, 3))
-    base_vel = np.zeros((n, 3))
-    q_log = np.empty((n, 6))
-    u_log = np.empty((n, 9))
-    ee_true = np.empty((n, 7))
-    barrier = np.full((n, nb), np.nan)
-    solve_time = np.full(n, np.nan)
-    iterations = np.zeros(n, dtype=np.int64)
-    limit_hits = 0
+    lat = latency or LoopLatency(dt)
+    if abs(lat.dt_s - dt) > 1e-12:
+        raise ValueError(f"latency.dt_s = {lat.dt_s} s differs from the plant's tick {dt} s")
+    nq = int(np.asarray(q_start).shape[0])
     update = mpc_ticks(t_grid, mpc_rate_hz)
+    meta = {**(meta or {}), "dt_s": dt, "mpc_rate_hz": mpc_rate_hz,
+            "delay_ticks": {"arm_measurement": lat.arm_measurement, "base_measurement": lat.base_measurement,
+                            "compute": "measured" if compute_from_solve_time else lat.compute,
+                            "arm_actuation": lat.arm_actuation, "base_actuation": lat.base_actuation}}
+    rec = _Record(layer, timeline, nq, controller.barrier_names, update, meta)
     ee_ref_xyz = timeline.ee_ref[:, :3]
     max_err2 = max_ee_error_m * max_ee_error_m
-    clock = time.perf_counter
-    wall0 = clock()
-    meta = dict(meta or {})
-
-    def trace(upto: int, status: str, message: str = "") -> SimTrace:
-        # Barrier values are written on solve ticks; each tick shows its last solve's.
-        last = np.maximum.accumulate(np.where(update[:upto] & np.isfinite(solve_time[:upto]), np.arange(upto), 0))
-        if upto:
-            barrier[:upto] = barrier[last]
-        m = {**meta, "status": status, "message": message, "wall_time_s": clock() - wall0,
-             "dt_s": dt, "mpc_rate_hz": mpc_rate_hz, "joint_limit_hits": limit_hits}
-        sl = slice(0, upto)
-        return SimTrace(
-            layer=layer, t_s=t_grid[sl], s_m=timeline.s_m[sl], base_true=base_true[sl], base_est=base_est[sl],
-            base_ref=timeline.base_ref[sl], region_r_minus=timeline.region_r_minus[sl],
-            region_r_plus=timeline.region_r_plus[sl], base_vel_true=base_vel[sl],
-            q=q_log[sl], u_cmd=u_log[sl], ee_ref=timeline.ee_ref[sl], ee_true=ee_true[sl],
-            extruding=timeline.extruding[sl], barrier=barrier[sl], barrier_names=list(controller.barrier_names),
-            mpc_update=update[sl], solve_time_s=solve_time[sl], iterations=iterations[sl], meta=m,
-        )
 
     def diverged(k: int, what: str, upto: int) -> SimulationDiverged:
-        return SimulationDiverged(layer, float(t_grid[k]), what, trace(upto, "diverged", what))
+        return SimulationDiverged(layer, float(t_grid[k]), what, rec.trace(upto, "diverged", what))
 
     state = plant.reset(float(t_grid[0]), base_start, q_start)
     est = localisation.reset(state.base_xyyaw)
-    x_est = np.concatenate([est, state.q])
-    controller.reset(float(t_grid[0]), x_est)
-    policy = None
+    controller.reset(float(t_grid[0]), np.concatenate([est, state.q]))
+    policy: Policy | None = None
+    pending: tuple[int, Policy] | None = None  # (tick it comes into force, policy)
+    n_mb, n_mq, n_ab, n_aq = lat.base_measurement, lat.arm_measurement, lat.base_actuation, lat.arm_actuation
+    u_zero = np.zeros(3 + nq)
     next_progress = progress_every_s
     done_s = 0.0
     times = t_grid.tolist()
     isfinite = math.isfinite
     for k in range(n):
         t = times[k]
-        base_true[k] = state.base_xyyaw
-        base_est[k] = est
-        q_log[k] = state.q
-        ee_true[k] = state.ee
-        if not isfinite(float(x_est.sum())):
-            raise diverged(k, f"NaN or infinity in the state estimate x = {np.round(x_est, 4).tolist()}", k + 1)
-        if update[k] or policy is None:
-            w0 = clock()
-            try:
-                policy = controller.update(t, x_est)
-            except ArmstoneError as exc:
-                raise diverged(k, f"the controller failed: {exc}", k) from exc
-            except (FloatingPointError, ArithmeticError, np.linalg.LinAlgError) as exc:
-                raise diverged(k, f"the controller's solve failed: {type(exc).__name__}: {exc}", k) from exc
-            solve_time[k] = clock() - w0
-            iterations[k] = controller.last_iterations()
-            barrier[k] = controller.last_barrier()
+        rec.base_true[k] = state.base_xyyaw
+        rec.base_est[k] = est
+        rec.q[k] = state.q
+        rec.ee[k] = state.ee
+        # What the controller reads now: each source as old as its measurement delay.
+        x_read = np.concatenate([rec.base_est[max(k - n_mb, 0)], rec.q[max(k - n_mq, 0)]])
+        if not isfinite(float(x_read.sum())):
+            raise diverged(k, f"NaN or infinity in the state estimate x = {np.round(x_read, 4).tolist()}", k + 1)
+        if policy is None:
+            policy = _solve(controller, rec, k, t, x_read, diverged)
+        elif update[k] and pending is None:
+            new = _solve(controller, rec, k, t, x_read, diverged)
+            wait = ticks_of(float(rec.solve_time[k]), dt) if compute_from_solve_time else lat.compute
+            pending = (k + wait, new)
+            rec.waits.append(wait)
+        if pending is not None and k >= pending[0]:
+            policy, pending = pending[1], None
         try:
-            u = np.asarray(policy.evaluate(t, x_est), dtype=np.float64)
+            u = np.asarray(policy.evaluate(t, x_read), dtype=np.float64)
         except ArmstoneError as exc:
             raise diverged(k, f"the controller's policy failed: {exc}", k) from exc
-        u_log[k] = u
+        rec.u[k] = u
         if not isfinite(float(u.sum())):
             raise diverged(k, f"NaN or infinity in the commanded input u = {np.round(u, 4).tolist()}", k + 1)
-        d = state.ee[:3] - ee_ref_xyz[k]
-        err2 = float(d @ d)
-        if not err2 <= max_err2:
-            what = (f"end-effector error {err2 ** 0.5:.3f} m > max_ee_error_m = {max_ee_error_m:.3f} m: the arm "
-                    "cannot follow the reference (the base left reach, or the controller lost it)"
-                    if isfinite(err2) else f"NaN or infinity in the true nozzle pose {state.ee.tolist()}")
-            raise diverged(k, what, k + 1)
+        lost = _tracking_lost(state.ee, ee_ref_xyz[k], max_err2, max_ee_error_m)
+        if lost is not None:
+            raise diverged(k, lost, k + 1)
         if k == n - 1:
             break
-        state = plant.step(u)
-        limit_hits += state.limit_hit
-        base_vel[k] = state.base_vel
+        # What each subsystem holds this tick: the latest command that has reached it.
+        if n_ab == 0 and n_aq == 0:
+            u_act = u
+        else:
+            u_act = np.concatenate([(rec.u[k - n_ab] if k >= n_ab else u_zero)[:3],
+                                    (rec.u[k - n_aq] if k >= n_aq else u_zero)[3:]])
+        state = plant.step(u_act)
+        rec.limit_hits += state.limit_hit
+        rec.base_vel[k] = state.base_vel
         est = localisation.update(t + dt, state.base_xyyaw, state.odom_vel, dt)
-        x_est = np.concatenate([est, state.q])
         if on_progress is not None and t + dt >= next_progress:
             on_progress(t + dt - done_s)
             done_s = t + dt
             next_progress += progress_every_s
     if on_progress is not None and t_grid[-1] > done_s:
         on_progress(float(t_grid[-1]) - done_s)
-    return trace(n, "complete")
+    return rec.trace(n, "complete")

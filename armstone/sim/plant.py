@@ -89,13 +89,16 @@ class Plant:
         self.qd_max = np.asarray(qd_max, dtype=np.float64)
         self.dt = dt_s
         self.t = 0.0
+        self._t0 = 0.0
+        self._k = 0
         self._pose = (0.0, 0.0, 0.0)
         self._sp = [0.0] * robot.n
         self._lo, self._hi, self._vmax = self.q_lower.tolist(), self.q_upper.tolist(), self.qd_max.tolist()
 
     def reset(self, t_s: float, base_xyyaw: np.ndarray, q: np.ndarray) -> PlantState:
         """Place the robot at rest at ``base_xyyaw`` with the arm at ``q``; return the state."""
-        self.t = float(t_s)
+        self.t = self._t0 = float(t_s)
+        self._k = 0
         self.base.reset()
         self._pose = tuple(float(v) for v in base_xyyaw)
         self._sp = np.clip(np.asarray(q, dtype=np.float64), self.q_lower, self.q_upper).tolist()
@@ -129,7 +132,9 @@ class Plant:
         # The jitter moves the joint about its setpoint, never past its limit.
         self.robot.command_joints([min(max(sp[i] + offset[i], lo[i]), hi[i]) for i in range(len(sp))], qd)
         self.robot.step()
-        self.t += self.dt
+        # Tick k is at t0 + k dt exactly (a running sum drifts by ~1e-8 s over a 30-minute layer).
+        self._k += 1
+        self.t = self._k * self.dt + self._t0
         return self._read(v_true, v_odom, limit_hit)
 
     @property

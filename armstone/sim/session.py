@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from armstone.control.delay import LoopLatency
 from armstone.errors import InputError
 from armstone.io.commands_csv import write_commands_csv
 from armstone.robot.model import RobotModel
@@ -82,8 +83,11 @@ def simulate_print_layer(
     meta: dict[str, Any] | None = None,
     on_progress: Callable[[float], None] | None = None,
     timeline: LayerTimeline | None = None,
+    latency: LoopLatency | None = None,
+    compute_from_solve_time: bool = False,
 ) -> SimTrace:
-    """Simulate one layer in closed loop (see :func:`armstone.sim.loop.run_layer`).
+    """Simulate one layer in closed loop (see :func:`armstone.sim.loop.run_layer`, which takes
+    ``latency`` and ``compute_from_solve_time``).
 
     The base starts at the base reference's pose at the layer start, at rest; the arm at
     ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point
@@ -106,7 +110,8 @@ def simulate_print_layer(
         if q0.shape != (model.n_joints,):
             raise InputError(f"q_start needs {model.n_joints} joint positions, got {q0.shape}", key="q_start")
     return run_layer(ref.layer, plant, localisation, controller, tl, base0, q0, mpc_rate_hz=mpc_rate_hz,
-                     max_ee_error_m=max_ee_error_m, meta=meta, on_progress=on_progress)
+                     max_ee_error_m=max_ee_error_m, latency=latency, compute_from_solve_time=compute_from_solve_time,
+                     meta=meta, on_progress=on_progress)
 
 
 def write_layer_files(

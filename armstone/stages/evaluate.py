@@ -108,7 +108,21 @@ def run_labels(sim_config: dict[str, Any], meta: dict[str, Any] | None = None) -
         on = sorted(k for k, v in errors.items() if isinstance(v, dict) and v.get("enabled")) if isinstance(errors, dict) else []
     frame = meta.get("region_frame") or _find(sim_config, "mpc.region_frame") or "world"
     return {"mode": str(mode) if mode else "unknown", "localisation": str(loc) if isinstance(loc, str) else "unknown",
-            "error_sources": sorted(str(x) for x in on), "region_frame": str(frame)}
+            "error_sources": sorted(str(x) for x in on), "region_frame": str(frame), "delay": _delay_label(meta)}
+
+
+def _delay_label(meta: dict[str, Any]) -> str:
+    """``"arm 50 ms, base 60 ms, predict"``: the trace's sensing-to-acting delays and their compensation."""
+    ticks = meta.get("delay_ticks")
+    if not isinstance(ticks, dict):
+        return "none recorded"
+    ms = 1e3 * float(meta.get("dt_s", 0.01))
+    compute = ticks.get("compute", 0)
+    c = 0 if compute == "measured" else int(compute)
+    arm = (ticks.get("arm_measurement", 0) + c + ticks.get("arm_actuation", 0)) * ms
+    base = (ticks.get("base_measurement", 0) + c + ticks.get("base_actuation", 0)) * ms
+    extra = " + measured compute" if compute == "measured" else ""
+    return f"arm {arm:.0f} ms, base {base:.0f} ms{extra}, {meta.get('delay_compensation', 'none')}"
 
 
 def _decimate(t_s, rate_hz: float):

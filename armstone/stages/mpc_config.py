@@ -105,6 +105,14 @@ class MPCConfig(BaseModel):
         1.0, ge=0, description="start of the horizon over which max_ee_error_m is checked, s (chosen here)"
     )
     max_cost: float = Field(1e8, gt=0, description="stop (ControlDiverged 'solve') above this optimised cost (chosen here)")
+    delay_compensation: Literal["none", "predict"] = Field(
+        "predict",
+        description="'predict': solve from the state predicted where the next command acts, replaying the "
+        "commands already sent over the simulation's delays (delay: block), and evaluate the policy shifted "
+        "by the actuation delay (Nav2 MPPI's and OCS2 MRT's pattern); 'none': act on the delayed readings "
+        "as if they were current (chosen here: predict; without it the loop diverges at about 60 ms, "
+        "sweeps/latency.yaml)",
+    )
 
     @field_validator("base_weights")
     @classmethod
@@ -155,4 +163,5 @@ class MPCConfig(BaseModel):
             max_ee_error_m=self.max_ee_error_m,
             tracking_window_s=self.tracking_window_s,
             max_cost=self.max_cost,
+            delay_compensation=self.delay_compensation,
         )

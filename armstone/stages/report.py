@@ -88,6 +88,7 @@ def build_runs(evaluations, simulations) -> list:
             label=f"{lab['mode']} / {lab['localisation']}", mode=lab["mode"], localisation=lab["localisation"],
             eval_keys=[art.key], sim_keys=[sim_key], task_keys=[doc["task"]["key"]],
             error_sources=list(lab.get("error_sources", [])), region_frame=doc.get("region_frame", "world"),
+            delay=str(lab.get("delay", "none recorded")),
             layers=layers, summary=dict(doc.get("summary", {})),
             sim_configs=[sim.config if sim is not None else {"note": "simulation artifact not wired to the report"}],
             eval_configs=[art.config],

@@ -9,10 +9,11 @@ task that this run does not simulate counts as printed exactly as planned.
 
 Files per layer ``L``: ``layer<L>/trace.npz`` (:class:`armstone.sim.SimTrace`, 100 Hz),
 ``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove),
-``layer<L>/commands.csv`` (the commanded velocities at 100 Hz). A layer that diverges stops the
-stage; what it recorded up to then (trace, bead, MCAP log, commands) is written to the run folder's
-``diagnostics/<stage>/layer<L>/``, whose path the error names. The layers before it stay committed,
-and a rerun after a config change starts the diverged layer afresh.
+``layer<L>/commands.csv`` (the commanded velocities at 100 Hz). The robot senses and acts late
+(``delay:``, about 50-60 ms by default) and the MPC predicts over it (``mpc.delay_compensation``).
+A layer that diverges is a result, not a failure: it stops there, its files hold what it did up to
+then, its metrics say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and
+report measure it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ class JitterConfig(StageConfig):
     """Low-speed joint jitter of the xArm firmware (paper Sec. V: 0.6 mm mean, 1.9 mm max EE error, base still)."""
 
     enabled: bool = Field(True, description="simulate it")
-    amplitude_rad: list[float] = Field([4.4e-4, 2.2e-3, 2.2e-3, 4.4e-4, 2.2e-3, 4.4e-4], description="stationary std of each joint's offset, rad (calibrated here with `benchmarks/bench_sim.py jitter` to the paper's EE figures; pitch joints 2, 3, 5 dominate: the oscillation is mostly vertical)")
+    amplitude_rad: list[float] = Field([2.9e-4, 1.45e-3, 1.45e-3, 2.9e-4, 1.45e-3, 2.9e-4], description="stationary std of each joint's offset, rad (calibrated here with `benchmarks/bench_sim.py jitter` to the paper's EE figures, in the loop with the default delays as the paper measured them on the robot: 0.61 mm mean, 1.95 mm max; pitch joints 2, 3, 5 dominate: the oscillation is mostly vertical)")
     frequency_hz: Hertz = Field(3.0, gt=0, description="natural frequency of the oscillation, Hz (chosen here: visible as a slow wobble on video)")
     damping: float = Field(0.3, gt=0, description="damping ratio (chosen here)")
     fade_speed_radps: RadiansPerSecond = Field(0.2, gt=0, description="joint speed at which the jitter has faded out, rad/s (chosen here: printing joint speeds stay below it)")
@@ -129,6 +130,59 @@ class LocalisationConfig(StageConfig):
         return {}
 
 
+class BaseMeasurementDelayConfig(StageConfig):
+    """Age of the base pose the controller reads, per localisation kind, s."""
+
+    external: Seconds = Field(0.01, ge=0, le=1, description="external tracking, s (chosen here: motion capture "
+                              "at 100-240 Hz plus its processing and the network; the paper gives no figure)")
+    odometry: Seconds = Field(0.02, ge=0, le=1, description="wheel odometry, s (the authors' mecanum controller "
+                              "publishes odometry at 50 Hz: ArmStone as_control/as_control/config/base_controllers.yaml, "
+                              "publish_rate: 50)")
+    slam: Seconds = Field(0.02, ge=0, le=1, description="SLAM (odometry composed with map2odom), s (slam_toolbox "
+                          "publishes map2odom every 0.02 s on top of the 50 Hz odometry: ArmStone "
+                          "as_localisation/as_base_localisation/config/localisation.yaml, transform_publish_period)")
+
+
+class DelayConfig(StageConfig):
+    """Delays between sensing and acting (the robot's ROS stack; none in the paper's model).
+
+    Each counts in whole plant ticks (10 ms), rounded up. Defaults: 50 ms from joint reading to
+    arm motion (10 + 30 + 10) and 60 ms from base pose to base motion (10 + 30 + 20, external
+    tracking), before the base controller's 50 Hz hold and the wheels' lag. The MPC compensates
+    them when ``mpc.delay_compensation`` is ``predict``, assuming the values set here.
+    """
+
+    arm_measurement_s: Seconds = Field(0.01, ge=0, le=1, description="age of the joint readings, s (one cycle of the "
+                                       "authors' 100 Hz ros_control loop that reads the xArm: ArmStone "
+                                       "as_control/as_control/src/armstone_hw_interface_node.cpp, ros::Rate(100))")
+    base_measurement_s: BaseMeasurementDelayConfig = BaseMeasurementDelayConfig()
+    compute: Literal["fixed", "measured"] = Field("fixed", description="compute delay: 'fixed' (compute_s) or "
+                                                  "'measured' (each solve's own wall time: results then depend on "
+                                                  "the machine and its load)")
+    compute_s: Seconds = Field(0.03, ge=0, le=1, description="from the state a solve starts from to its policy "
+                               "taking effect, s (chosen here: within the 33 ms period of the 30 Hz MPC, paper "
+                               "Sec. III-B, as OCS2's MRT swaps in a policy when its solve ends)")
+    arm_actuation_s: Seconds = Field(0.01, ge=0, le=1, description="from sending a joint-velocity command to the "
+                                     "arm holding it, s (chosen here: the next write of the 100 Hz ros_control loop)")
+    base_actuation_s: Seconds = Field(0.02, ge=0, le=1, description="from sending a base velocity to the base "
+                                      "controller holding it, s (chosen here: one cycle of the 50 Hz holonomic "
+                                      "controller and its VESC serial drivers, ArmStone "
+                                      "as_control/as_control/config/hw.interfaces.yaml)")
+
+    def latency(self, localisation: str, dt_s: float):
+        """The delays in plant ticks (:class:`armstone.control.delay.LoopLatency`)."""
+        from armstone.control.delay import LoopLatency, ticks_of
+
+        return LoopLatency(
+            dt_s=dt_s,
+            arm_measurement=ticks_of(self.arm_measurement_s, dt_s),
+            base_measurement=ticks_of(getattr(self.base_measurement_s, localisation), dt_s),
+            compute=ticks_of(self.compute_s, dt_s),
+            arm_actuation=ticks_of(self.arm_actuation_s, dt_s),
+            base_actuation=ticks_of(self.base_actuation_s, dt_s),
+        )
+
+
 class LogConfig(StageConfig):
     """The MCAP log and the command CSV."""
 
@@ -158,6 +212,7 @@ class SimulateConfig(StageConfig):
     drive: DriveConfig = DriveConfig()
     servo: ServoConfig = ServoConfig()
     localisation: LocalisationConfig = LocalisationConfig()
+    delay: DelayConfig = DelayConfig()
     log: LogConfig = LogConfig()
 
 
@@ -209,14 +264,17 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
     )
     try:
         loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rng_loc)
-        controller = mpc_controller_for_layer(model, settings, ref, region_frame)
+        latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
+        measured = cfg.delay.compute == "measured"
+        controller = mpc_controller_for_layer(model, settings, ref, region_frame, latency=latency,
+                                              base_rate_hz=cfg.drive.rate_hz, compute_from_solve_time=measured)
         on = [name for name, block in e if block.enabled]
         meta = {"mode": settings.base_mode, "localisation": cfg.localisation.kind, "seed": cfg.seed,
-                "region_frame": region_frame, "error_sources": on}
+                "region_frame": region_frame, "error_sources": on, "delay_compensation": settings.delay_compensation}
         return simulate_print_layer(ref, model, plant, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
                                     max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
                                     start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
-                                    on_progress=on_progress)
+                                    on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
     finally:
         plant.close()
 
@@ -253,7 +311,23 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     written = sum(timings.values())
     m["realtime_factor_with_files"] = trace.duration_s / (m["wall_s"] + written) if m["wall_s"] > 0 else float("nan")
     m["diverged"] = float(trace.meta.get("status") != "complete")
+    if m["diverged"]:
+        m["diverged_t_s"] = trace.duration_s
+    m["loop_delay_arm_ms"], m["loop_delay_base_ms"] = _loop_delays_ms(trace.meta.get("delay_ticks", {}), trace.meta)
     return {k: float(v) for k, v in m.items()}
+
+
+def _loop_delays_ms(ticks: dict, meta: dict) -> tuple[float, float]:
+    """Sensing-to-acting delay of the arm and the base loop, ms (a measured compute delay: its median)."""
+    import numpy as np
+
+    dt = float(meta.get("dt_s", 0.01))
+    compute = ticks.get("compute", 0)
+    if compute == "measured":
+        compute = float(meta.get("compute_ticks_median", 0.0))
+    arm = ticks.get("arm_measurement", 0) + compute + ticks.get("arm_actuation", 0)
+    base = ticks.get("base_measurement", 0) + compute + ticks.get("base_actuation", 0)
+    return float(np.round(arm * dt * 1e3, 6)), float(np.round(base * dt * 1e3, 6))
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
@@ -297,11 +371,13 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 try:
                     trace = _simulate_one(cfg, model, refs[L], settings, region_frame, bar.advance)
                 except SimulationDiverged as exc:
-                    where = _FailedLayer(ctx.diagnostics / f"layer{L}")
-                    if exc.trace is not None:
-                        m = _finish_layer(cfg, where, exc.trace, refs[L], model, task, earlier)
-                        where.save_metrics(m, what=exc.what, t_s=exc.t_s)
-                    raise exc.located_at(str(where.path("log.mcap"))) from exc
+                    if exc.trace is None:
+                        raise
+                    # Divergence is a result: the layer stops there, and what it did is kept and evaluated.
+                    trace = exc.trace
+                    ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
+                                    L, exc.t_s, exc.what)
+                    bar.advance(max(float(refs[L].t_s[-1] - refs[L].t_s[0]) - exc.t_s, 0.0))
                 unit_metrics = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
                 unit.commit(metrics=unit_metrics)
             else:
@@ -309,22 +385,6 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             beads[L] = DepositedBead.load(unit.path("bead.npz"))
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
     return metrics
-
-
-class _FailedLayer:
-    """Where a diverged layer's files go: the run's diagnostics folder (never the store)."""
-
-    def __init__(self, folder) -> None:
-        self.folder = folder
-
-    def path(self, name: str):
-        self.folder.mkdir(parents=True, exist_ok=True)
-        return self.folder / name
-
-    def save_metrics(self, metrics: dict[str, float], **meta) -> None:
-        import json
-
-        self.path("metrics.json").write_text(json.dumps({"metrics": metrics, "status": "diverged", **meta}, indent=2))
 
 
 def _planned_bead(layer):

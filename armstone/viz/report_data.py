@@ -86,6 +86,8 @@ class RunView:
     error_sources : list of str
         Plant error sources that were on, from the simulation's config.
     region_frame : str
+    delay : str
+        Sensing-to-acting delays of the arm and the base and their compensation, as simulated.
     layers : dict
         Layer index -> :class:`LayerView`.
     summary : dict
@@ -106,6 +108,7 @@ class RunView:
     region_frame: str
     layers: dict[int, LayerView]
     summary: dict[str, float]
+    delay: str = "none recorded"
     sim_configs: list[dict[str, Any]] = field(default_factory=list)
     eval_configs: list[dict[str, Any]] = field(default_factory=list)
     colour: str = "#000000"

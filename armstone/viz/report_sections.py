@@ -20,7 +20,7 @@ def runs_section(runs: Sequence[RunView], task: TaskView | None) -> str:
         rows.append([
             esc(r.label), esc(r.mode), esc(r.localisation),
             esc(", ".join(str(lv.number) for lv in r.layers.values())),
-            esc(", ".join(r.error_sources) or "none recorded"),
+            esc(", ".join(r.error_sources) or "none recorded"), esc(r.delay),
             esc(", ".join(states) + ("; " + "; ".join(msgs) if msgs else "")),
             " ".join(short(k) for k in r.eval_keys), " ".join(short(k) for k in r.sim_keys) or "-",
         ])
@@ -29,8 +29,8 @@ def runs_section(runs: Sequence[RunView], task: TaskView | None) -> str:
         head += (f"<p>Task <b>{esc(task.name)}</b> ({len(task.layers)} layers, bead {1e3 * task.bead_width_m:.0f} mm, "
                  f"layer height {1e3 * task.layer_height_m:.0f} mm), artifact {short(task.key)}. "
                  "Layers are numbered from 1, as in the paper.</p>")
-    return head + table(["run", "MPC mode", "localisation", "layers", "error sources on", "status",
-                         "evaluation", "simulation"], rows, left=7)
+    return head + table(["run", "MPC mode", "localisation", "layers", "error sources on", "delay (sensing to acting)",
+                         "status", "evaluation", "simulation"], rows, left=8)
 
 
 def findings_section(findings: Sequence[Any]) -> str:

@@ -40,3 +40,6 @@ step_tolerance: 1.0e-6
 max_ee_error_m: 0.1          # the 0.1 m bound of the SLAM runs, Fig. 9
 tracking_window_s: 1.0
 max_cost: 1.0e8
+
+# the robot senses and acts late (simulate's delay: block); predict replays the commands sent
+delay_compensation: predict  # none | predict

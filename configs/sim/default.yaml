@@ -30,7 +30,7 @@ errors:
     far_m: 0.75
   jitter:                 # xArm low-speed jitter: 0.6 mm mean, 1.9 mm max EE error, base still (Sec. V)
     enabled: true
-    amplitude_rad: [4.4e-4, 2.2e-3, 2.2e-3, 4.4e-4, 2.2e-3, 4.4e-4]
+    amplitude_rad: [2.9e-4, 1.45e-3, 1.45e-3, 2.9e-4, 1.45e-3, 2.9e-4]
     frequency_hz: 3.0
     damping: 0.3
     fade_speed_radps: 0.2
@@ -49,6 +49,18 @@ servo:
 
 localisation:
   kind: external          # OptiTrack for the bowtie runs, Sec. VI-A
+
+delay:                    # sensing to acting, in 10 ms ticks (rounded up); the MPC predicts over them
+  arm_measurement_s: 0.01 # one 100 Hz ros_control read (authors' armstone_hw_interface_node.cpp)
+  base_measurement_s:
+    external: 0.01        # chosen here: motion capture plus network
+    odometry: 0.02        # odometry published at 50 Hz (authors' base_controllers.yaml)
+    slam: 0.02            # map2odom every 0.02 s (authors' localisation.yaml)
+  compute: fixed          # or measured: each solve's own wall time (machine-dependent)
+  compute_s: 0.03         # chosen here: inside the 30 Hz MPC period (Sec. III-B)
+  arm_actuation_s: 0.01   # chosen here: the next 100 Hz ros_control write
+  base_actuation_s: 0.02  # chosen here: one 50 Hz base-controller cycle
+                          # total: 50 ms joint reading -> arm, 60 ms base pose -> base
 
 log:
   mcap: true

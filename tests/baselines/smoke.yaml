@@ -53,6 +53,12 @@ metrics:
   simulate.layer0.diverged:
     value: 0.0
     direction: equal
+  simulate.layer0.loop_delay_arm_ms:     # the default delays are on (configs/sim/default.yaml)
+    value: 50.0
+    direction: equal
+  simulate.layer0.loop_delay_base_ms:
+    value: 60.0
+    direction: equal
   simulate.layer0.joint_limit_hits:
     value: 0.0
     direction: lower
@@ -60,11 +66,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 1.426988
+    value: 1.47999
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 4.516822
+    value: 4.428947
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -72,7 +78,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.634448
+    value: 0.654929
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -110,11 +116,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.838234
+    value: 2.87026
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 8.923379
+    value: 9.502422
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -122,15 +128,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.848767
+    value: 0.888601
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.132934
+    value: 2.175444
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.741656
+    value: 0.771819
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:

@@ -81,3 +81,34 @@ def test_usage_errors_print_click_usage_and_exit_2_without_a_traceback(tmp_path:
         assert code == 2, args
         assert says in out + err and "Traceback" not in out + err, args
     assert not (proj / ".armstone" / "artifacts").exists() or not any((proj / ".armstone" / "artifacts").iterdir())
+
+
+def test_a_broken_requirement_exits_3_after_every_stage_ran_and_names_its_line(tmp_path: Path, inproc) -> None:
+    pipeline = DEMO_REQUIRE.replace("REQ", '["total > 1000", "tot* >= 0"]')
+    proj = make_project(tmp_path, pipeline=pipeline)
+    code, _, err = inproc(["pipeline", "run", "demo"], proj)
+    assert code == 3
+    assert "pipelines/demo.yaml:11: total.require: total.total = " in err and "required > 1000" in err
+    assert "tot* >= 0" not in err
+    code, out, _ = inproc(["pipeline", "status", "demo"], proj)
+    assert code == 0  # the result is stored: a requirement judges it, it does not undo it
+    make_project(tmp_path, pipeline=DEMO_REQUIRE.replace("REQ", '["total >> 1"]'))
+    code, _, err = inproc(["pipeline", "run", "demo"], proj)
+    assert code == 2 and "pipelines/demo.yaml:11: total.require: a requirement is METRIC_GLOB OP NUMBER" in err
+    make_project(tmp_path, pipeline=DEMO_REQUIRE.replace("REQ", '["total < 1000"]'))
+    assert inproc(["pipeline", "run", "demo"], proj)[0] == 0
+
+
+DEMO_REQUIRE = """\
+name: demo
+stages:
+  source:
+    uses: demo_source
+    config: [configs/source.yaml, {units: 3}]
+  total:
+    uses: demo_sum
+    inputs: {source: source}
+    config: {scale: 2.0}
+    require:
+      REQ
+"""

@@ -183,33 +183,30 @@ def test_interrupted_run_resumes_to_the_same_bytes(tmp_path, store, monkeypatch)
 
 
 @pytest.mark.slow
-def test_unreachable_reference_stops_the_layer_and_keeps_its_log(tmp_path, store):
+def test_a_diverged_layer_is_a_result_and_the_next_layers_run(tmp_path, store):
     from armstone.sim.trace import SimTrace
 
     inputs = _inputs(store, walk_away_mps=0.15)
-    with pytest.raises(StageFailed) as info:
-        run_stage(_stage(), _config(), inputs, tmp_path, store=store)
-    msg = str(info.value)
-    assert "layer 1 (printed as 2) diverged at t = " in msg
-    t_stop = float(msg.split("diverged at t = ")[1].split(" s")[0])
-    assert 3.0 < t_stop < _task().layers[1].t_s[-1]
-    log = Path(msg.split("the log up to that point is in ")[1].strip())
-    assert log.name == "log.mcap" and log.parent == store.root / "diagnostics" / "simulate" / "layer1" and log.is_file()
-    partial = SimTrace.load(log.parent / "trace.npz")
-    assert partial.meta["status"] == "diverged" and partial.t_s[-1] <= t_stop + 1e-9
-    meta = json.loads((log.parent / "metrics.json").read_text())
-    assert meta["status"] == "diverged" and meta["t_s"] == pytest.approx(t_stop, abs=0.005)
-    assert list(store.root.glob("units/*/layer0/unit.json"))  # the layer before it is kept
-    with open(log, "rb") as f:
+    art = run_stage(_stage(), _config(), inputs, tmp_path, store=store)
+    m = art.metrics
+    assert m["layer0.diverged"] == 0.0 and "layer0.diverged_t_s" not in m
+    assert m["layer1.diverged"] == 1.0 and 3.0 < m["layer1.diverged_t_s"] < _task().layers[1].t_s[-1]
+    partial = SimTrace.load(art.path("layer1/trace.npz"))
+    assert partial.meta["status"] == "diverged" and partial.meta["message"]
+    assert partial.t_s[-1] == pytest.approx(m["layer1.diverged_t_s"])
+    with open(art.path("layer1/log.mcap"), "rb") as f:
         logs = [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=["/log"])]
     assert logs[0]["level"] == 4 and "diverged" in logs[0]["message"]
+    # Cached as any result: the same config gives it again without simulating.
+    again = run_stage(_stage(), _config(), inputs, tmp_path / "again", store=store)
+    assert again.key == art.key and again.metrics == art.metrics
 
 
 @pytest.mark.slow
 def test_a_config_change_recovers_from_a_divergence(tmp_path, store):
     inputs = _inputs(store)
-    with pytest.raises(StageFailed, match=r"layer 0 \(printed as 1\) diverged at t = .*max_ee_error_m"):
-        run_stage(_stage(), _config(layers=[0], max_ee_error_m=0.001), inputs, tmp_path, store=store)
+    bad = run_stage(_stage(), _config(layers=[0], max_ee_error_m=0.001), inputs, tmp_path, store=store)
+    assert bad.metrics["layer0.diverged"] == 1.0 and bad.metrics["layer0.diverged_t_s"] < 1.0
     art = run_stage(_stage(), _config(layers=[0], max_ee_error_m=0.15), inputs, tmp_path, store=store)
     assert art.metrics["layer0.diverged"] == 0.0 and art.exists("layer0/log.mcap")
 
@@ -236,10 +233,11 @@ def test_ideal_config_leaves_only_the_controller_error(tmp_path, store):
     for k, v in ideal["errors"].items():
         cfg["errors"][k].update(v)
     cfg["localisation"] = ideal["localisation"]
+    cfg["delay"] = ideal["delay"]
     cfg.update(layers=[0], mpc=_mpc("hybrid"), log={**cfg["log"], "mcap": False, "csv": False})
     art = run_stage(_stage(), cfg, _inputs(store), tmp_path, store=store)
     tr = SimTrace.load(art.path("layer0/trace.npz"))
-    assert tr.meta["error_sources"] == []
+    assert tr.meta["error_sources"] == [] and set(tr.meta["delay_ticks"].values()) == {0}
     np.testing.assert_array_equal(tr.base_est, tr.base_true)
     m = art.metrics
     assert m["layer0.ee_mean_mm"] < 1.0 and m["layer0.ee_max_mm"] < 3.0

@@ -145,3 +145,16 @@ def test_a_worker_refuses_a_stage_whose_files_changed_after_the_sweep_planned_it
     assert not (tmp_path / "s" / "artifacts").exists() or not any((tmp_path / "s" / "artifacts").iterdir())
     (proj / "configs" / "source.yaml").write_text("n: 4\noffset_m: 3 cm\n")
     assert run_stage_task(req)["key"] == planned
+
+
+def test_a_sweep_file_can_plot_metrics_against_an_axis_a_line_per_series(tmp_path: Path) -> None:
+    sweep = ("pipeline: demo\nproduct:\n  total.scale: [1, 2, 4]\n  source.offset_m: [0.0, 0.5]\n"
+             "plot:\n  x: total.scale\n  series: source.offset_m\n  metrics: [total.total]\n")
+    proj = make_project(tmp_path, files={"sweeps/lines.yaml": sweep})
+    r = cli(["sweep", "sweeps/lines.yaml"], proj)
+    assert r.returncode == 0, r.stderr
+    png = proj / "runs" / "sweeps" / "lines" / "plot.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    (proj / "sweeps" / "bad.yaml").write_text(sweep.replace("series: source.offset_m", "series: source.offset"))
+    r = cli(["sweep", "sweeps/bad.yaml"], proj)
+    assert r.returncode == 2 and "sweeps/bad.yaml:7: plot.series 'source.offset' is not an axis" in r.stderr

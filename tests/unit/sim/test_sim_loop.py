@@ -139,3 +139,56 @@ def test_start_pose_reaches_the_point_and_keeps_joints_off_their_limits(model):
         assert np.all(np.abs(c - mid) <= np.abs(q - mid) + 1e-12)
     with pytest.raises(InputError, match="cannot be reached"):
         start_configuration(model, base, target + np.array([3.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0, 0.0]))
+
+
+def _mpc_run(model, seconds, latency, compensation, seed=4, **plant_errors):
+    from armstone.control.settings import MPCSettings
+    from armstone.sim.mpc_adapter import mpc_controller_for_layer
+    from armstone.sim.session import LayerReference
+
+    tl, (lt, xyz, quat, s, extr, bt, base) = straight_line(seconds)
+    r = np.tile([0.06, 0.06, 0.1], (len(lt), 1))
+    ref = LayerReference(0, lt, s, xyz, quat, extr, bt, base, lt, r, r)
+    ctl = mpc_controller_for_layer(model, MPCSettings(base_mode="hybrid", delay_compensation=compensation), ref,
+                                   latency=latency, base_rate_hz=50.0)
+    rng = np.random.default_rng(seed)
+    plant = make_plant(model, rng, **plant_errors)
+    q0 = start_configuration(model, tl.base_ref[0], tl.ee_ref[0, :3], tl.ee_ref[0, 3:])
+    try:
+        return run_layer(0, plant, ExternalTracking(0.0, 0.0, rng), ctl, tl, tl.base_ref[0], q0, mpc_rate_hz=30.0,
+                         max_ee_error_m=0.1, latency=latency)
+    finally:
+        plant.close()
+
+
+def test_without_delays_the_compensated_loop_is_the_undelayed_one_bit_for_bit(model):
+    from armstone.control.delay import LoopLatency
+
+    plain = _mpc_run(model, 2.0, None, "none")
+    zero = _mpc_run(model, 2.0, LoopLatency(0.01), "predict")
+    for name in ("base_true", "q", "u_cmd", "ee_true"):
+        np.testing.assert_array_equal(getattr(zero, name), getattr(plain, name), err_msg=name)
+
+
+def test_sixty_ms_with_prediction_stays_bounded_and_a_long_delay_without_it_diverges(model):
+    from armstone.control.delay import LoopLatency
+
+    undelayed = _mpc_run(model, 6.0, None, "none").ee_error_m()
+    # 60 ms sensing to acting, spread as on the robot: readings, compute, actuation (arm and base differ).
+    lat = LoopLatency(0.01, arm_measurement=1, base_measurement=2, compute=3, arm_actuation=2, base_actuation=1)
+    tr = _mpc_run(model, 6.0, lat, "predict")
+    e = tr.ee_error_m()
+    assert tr.meta["status"] == "complete" and tr.meta["delay_ticks"]["compute"] == 3
+    # Past the start (where the first commands are still in flight) it tracks as the undelayed loop does.
+    assert e[100:].mean() < 1.25 * undelayed[100:].mean() + 2e-5 and e.max() < 3e-3
+    with pytest.raises(SimulationDiverged, match="cannot follow"):
+        _mpc_run(model, 6.0, LoopLatency(0.01, arm_actuation=10, base_actuation=10), "none")
+
+
+def test_a_compute_delay_longer_than_the_mpc_period_skips_solves(model):
+    from armstone.control.delay import LoopLatency
+
+    tr = _mpc_run(model, 2.0, LoopLatency(0.01, compute=5), "predict")
+    solves = np.flatnonzero(tr.mpc_update)
+    assert np.diff(solves[1:]).min() >= 5  # after the first (at once), no solve starts while one is pending
+    assert len(solves) < mpc_ticks(tr.t_s, 30.0).sum()

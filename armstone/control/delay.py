@@ -1,0 +1,260 @@
+"""Delay compensation: the controller predicts the state its next command will act on.
+
+On the robot the state the controller reads is old by its source's measurement delay (the arm's
+joint readings; the base pose of the localisation), a solve takes effect a compute delay after the
+state it started from, and a command reaches its subsystem an actuation delay after it was sent,
+where the subsystem samples it at its own rate (a zero-order hold: the arm's interface every tick
+at 100 Hz, the base controller at 50 Hz). Everything here counts in ticks of the policy rate.
+
+:class:`DelayPredictor` keeps the commands already sent and replays them over the delay
+(command-history replay: the pattern of Nav2 MPPI's per-axis delay compensation and of OCS2's
+MRT, which evaluates the policy at the time its output will act). From a measured state it
+integrates the exact kinematic model (:func:`armstone.control.dynamics.integrate`, one tick at a
+time) with the input each subsystem holds during each tick; commands not sent yet come from a
+plan (the feed-forward of the policy in force). On a plant that is the model with pure delays the
+prediction is the true state to rounding (``tests/unit/control/test_control_delay.py``).
+
+:class:`DelayCompensatedPolicy` is the policy the loop evaluates: at tick ``k`` it predicts the
+state at ``k + n_a`` for each subsystem (its actuation delay), evaluates the solved policy there
+(the policy time-shifted by the actuation delay), and records what it returns as sent.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Longest delay the history can replay, ticks (5.12 s at 100 Hz; the validation keeps delays far below).
+HISTORY_TICKS = 512
+
+
+@dataclass(frozen=True)
+class LoopLatency:
+    """The loop's delays as the controller assumes them, in policy ticks (all >= 0).
+
+    Attributes
+    ----------
+    dt_s : float
+        Policy tick, s (the plant's step).
+    arm_measurement, base_measurement : int
+        Age of the arm's joint reading and of the base pose estimate when the controller reads them.
+    compute : int
+        Ticks from the state a solve starts from to the tick its policy is in force.
+    arm_actuation, base_actuation : int
+        Ticks from sending a command to the first tick its subsystem can hold it.
+    """
+
+    dt_s: float
+    arm_measurement: int = 0
+    base_measurement: int = 0
+    compute: int = 0
+    arm_actuation: int = 0
+    base_actuation: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.dt_s > 0:
+            raise ValueError(f"dt_s must be > 0, got {self.dt_s}")
+        for name in ("arm_measurement", "base_measurement", "compute", "arm_actuation", "base_actuation"):
+            v = getattr(self, name)
+            if not 0 <= v < HISTORY_TICKS // 2:
+                raise ValueError(f"{name} = {v} ticks is outside [0, {HISTORY_TICKS // 2})")
+
+    @property
+    def any(self) -> bool:
+        return bool(self.arm_measurement or self.base_measurement or self.compute or self.arm_actuation
+                    or self.base_actuation)
+
+    def total_ms(self) -> tuple[float, float]:
+        """Sensing-to-acting delay of the arm and of the base loop, ms (the hold's sampling excluded)."""
+        arm = self.arm_measurement + self.compute + self.arm_actuation
+        base = self.base_measurement + self.compute + self.base_actuation
+        return arm * self.dt_s * 1e3, base * self.dt_s * 1e3
+
+
+def ticks_of(delay_s: float, dt_s: float) -> int:
+    """A delay in whole ticks, rounded up: what is late by any part of a tick waits for the next one."""
+    if not (math.isfinite(delay_s) and delay_s >= 0):
+        raise ValueError(f"a delay must be finite and >= 0 s, got {delay_s}")
+    return int(math.ceil(delay_s / dt_s - 1e-9))
+
+
+class DelayPredictor:
+    """Commands sent so far, and the state they lead to.
+
+    Parameters
+    ----------
+    latency : LoopLatency
+    n_joints : int
+    base_rate_hz : float, optional
+        Rate at which the base controller samples its command (its zero-order hold), on the
+        first tick at or after each multiple of its period, as the plant's base drive does; None:
+        every tick.
+
+    Notes
+    -----
+    Tick ``k`` is ``t0 + k dt`` with ``t0`` given to :meth:`reset`. Before the layer starts the
+    robot is at rest: commands of negative ticks are zero and the state of a negative tick is the
+    start state, as the loop's own buffers have it.
+    """
+
+    def __init__(self, latency: LoopLatency, n_joints: int, base_rate_hz: float | None = None) -> None:
+        self.latency = latency
+        self.nu = 3 + int(n_joints)
+        self.base_rate_hz = base_rate_hz
+        self._buf = np.zeros((2 * HISTORY_TICKS, self.nu))
+        self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]
+        self.t0 = 0.0
+        self.sent = 0  # commands recorded: ticks 0 .. sent - 1
+        self.compute_ticks = latency.compute
+        self.active: DelayCompensatedPolicy | None = None  # the policy that sent the last command
+
+    def _slot(self, j: int) -> int:
+        # The base controller's sampling period holding tick j (armstone.sim.timeline.rate_ticks's rule).
+        return math.floor((j * self.latency.dt_s + self.t0) * self.base_rate_hz + 1e-9)
+
+    def held_since(self, j: int) -> int:
+        """The tick at or before ``j`` on which the base controller last sampled its command."""
+        if self.base_rate_hz is None or j <= 0:
+            return j
+        slot = self._slot(j)
+        while j > 0 and self._slot(j - 1) == slot:
+            j -= 1
+        return j
+
+    # ------------------------------------------------------------------ clock and history
+    def reset(self, t0_s: float) -> None:
+        """Start a layer at ``t0_s``: nothing sent yet."""
+        self.t0 = float(t0_s)
+        self.sent = 0
+        self._buf[:] = 0.0
+        self.compute_ticks = self.latency.compute
+        self.active = None
+
+    def tick(self, t_s: float) -> int:
+        """Tick index of time ``t_s``."""
+        return int(round((float(t_s) - self.t0) / self.latency.dt_s))
+
+    def time(self, k: int) -> float:
+        """Time of tick ``k``, s."""
+        return self.t0 + k * self.latency.dt_s
+
+    def record(self, k: int, u: np.ndarray) -> None:
+        """The command sent at tick ``k``; ticks are recorded in order (a skipped tick sends zero)."""
+        if k < self.sent:
+            raise ValueError(f"tick {k} was already recorded (next is {self.sent})")
+        while self.sent < k:
+            self._store(self.sent, np.zeros(self.nu))
+        self._store(k, np.asarray(u, dtype=np.float64))
+
+    def _store(self, k: int, u: np.ndarray) -> None:
+        i = k % HISTORY_TICKS
+        self._buf[i] = u
+        self._buf[i + HISTORY_TICKS] = u  # doubled: any window of the last HISTORY_TICKS is one slice
+        self._rows[i] = u.tolist()
+        self.sent = k + 1
+
+    def _command(self, i: int, plan: Callable[[int], np.ndarray] | None) -> list[float]:
+        """Command of tick ``i``: sent, planned (not sent yet), or zero (before the layer)."""
+        if i < 0:
+            return [0.0] * self.nu
+        if i < self.sent:
+            if self.sent - i > HISTORY_TICKS:
+                raise ValueError(f"tick {i} is older than the history ({HISTORY_TICKS} ticks)")
+            return self._rows[i % HISTORY_TICKS]
+        return [0.0] * self.nu if plan is None else np.asarray(plan(i), dtype=np.float64).tolist()
+
+    # ------------------------------------------------------------------ prediction
+    def predict(self, k_now: int, x_meas: np.ndarray, k_target: int,
+                plan: Callable[[int], np.ndarray] | None = None) -> np.ndarray:
+        """The state at tick ``k_target`` from what the controller reads at tick ``k_now``.
+
+        Parameters
+        ----------
+        k_now : int
+            Tick of the reading; commands of ticks before it have been sent.
+        x_meas : ndarray, shape (3 + n,)
+            Base pose measured at ``k_now - base_measurement`` and joints at ``k_now - arm_measurement``
+            (each at tick 0 at the earliest).
+        k_target : int
+            Tick whose state is wanted (the state at its start), ``>= k_now``.
+        plan : callable, optional
+            ``plan(i) -> u (3 + n,)``, the command that will be sent at tick ``i >= k_now``; zero if None.
+
+        Returns
+        -------
+        ndarray, shape (3 + n,)
+        """
+        lat = self.latency
+        x = np.array(x_meas, dtype=np.float64)
+        dt = lat.dt_s
+        # The arm: each joint integrates the speed its interface holds, one tick at a time.
+        j0 = max(k_now - lat.arm_measurement, 0)
+        first = j0 - lat.arm_actuation
+        last = k_target - lat.arm_actuation  # commands first .. last - 1 act on ticks j0 .. k_target - 1
+        if last > first:
+            lo = max(first, 0)
+            hi = min(last, self.sent, k_now)
+            if hi > lo:
+                if self.sent - lo > HISTORY_TICKS:
+                    raise ValueError(f"tick {lo} is older than the history ({HISTORY_TICKS} ticks)")
+                s = lo % HISTORY_TICKS
+                x[3:] += dt * self._buf[s:s + hi - lo, 3:].sum(axis=0)
+            for i in range(max(hi, lo), last):
+                x[3:] += dt * np.asarray(self._command(i, plan)[3:])
+        # The base: the exact SE(2) motion of the twist its controller holds during each tick.
+        bx, by, th = float(x[0]), float(x[1]), float(x[2])
+        for j in range(max(k_now - lat.base_measurement, 0), k_target):
+            u = self._command(self.held_since(j) - lat.base_actuation, plan)
+            bx, by, th = _integrate_twist(bx, by, th, u[0], u[1], u[2], dt)
+        x[0], x[1], x[2] = bx, by, th
+        return x
+
+
+def _integrate_twist(x: float, y: float, th: float, vx: float, vy: float, w: float, dt: float):
+    """:func:`armstone.control.dynamics.integrate` for the base of one state, on floats."""
+    a = 0.5 * w * dt
+    s = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else math.sin(a) / a
+    c, si = math.cos(th + a), math.sin(th + a)
+    k = dt * s
+    return x + k * (c * vx - si * vy), y + k * (si * vx + c * vy), th + w * dt
+
+
+class DelayCompensatedPolicy:
+    """A solved policy evaluated where its output acts, on the predicted state.
+
+    Parameters
+    ----------
+    inner : armstone.control.policy.Policy
+        Solved from the predicted state at its first node.
+    predictor : DelayPredictor
+        Shared by every policy of the layer; :meth:`evaluate` records each command in it.
+    """
+
+    def __init__(self, inner, predictor: DelayPredictor) -> None:
+        self.inner = inner
+        self.predictor = predictor
+        self.stats = inner.stats
+
+    def plan(self, i: int) -> np.ndarray:
+        """The command this policy will send at tick ``i``: its feed-forward where each part acts."""
+        p, lat = self.predictor, self.predictor.latency
+        u = self.inner.feedforward(p.time(i + lat.base_actuation))
+        if lat.arm_actuation != lat.base_actuation:
+            u[3:] = self.inner.feedforward(p.time(i + lat.arm_actuation))[3:]
+        return u
+
+    def evaluate(self, t_s: float, x_meas: np.ndarray) -> np.ndarray:
+        """The command to send at ``t_s`` given the reading ``x_meas``; recorded as sent."""
+        p, lat = self.predictor, self.predictor.latency
+        k = p.tick(t_s)
+        kb = k + lat.base_actuation
+        u = self.inner.evaluate(p.time(kb), p.predict(k, x_meas, kb, self.plan))
+        if lat.arm_actuation != lat.base_actuation:
+            ka = k + lat.arm_actuation
+            u[3:] = self.inner.evaluate(p.time(ka), p.predict(k, x_meas, ka, self.plan))[3:]
+        p.record(k, u)
+        p.active = self
+        return u
