@@ -63,3 +63,40 @@ def test_report_command_finds_the_html(smoke_run: tuple[Path, Path]) -> None:
     assert r.returncode == 0, r.stderr
     html = Path(r.stdout.strip().splitlines()[-1])
     assert html.name == "report.html" and html.is_file() and "Table I" in html.read_text()
+
+
+CHROMIUM = Path("/usr/bin/chromium")
+
+
+@pytest.mark.slow
+def test_the_report_renders_in_chromium_offline_with_no_console_error(smoke_run: tuple[Path, Path]) -> None:
+    """The report is a web page: headless Chromium (Debian's, installed by scripts/setup.sh) renders it
+    with every figure, requests nothing but its own files, and logs no console error."""
+    from playwright.sync_api import sync_playwright
+
+    assert CHROMIUM.is_file(), "Debian's chromium is missing: scripts/setup.sh installs it for this test"
+    work, run = smoke_run
+    r = _armstone(["report", str(run), "--open"], work)
+    html = Path(r.stdout.strip().splitlines()[-1])
+    requests: list[str] = []
+    problems: list[str] = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=[
+            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync"])
+        try:
+            page = browser.new_page()
+            page.on("request", lambda req: requests.append(req.url))
+            page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type in ("error", "warning") else None)
+            page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+            page.goto(html.as_uri())
+            page.wait_for_load_state("networkidle")
+            headings = page.eval_on_selector_all("h2", "els => els.map(e => e.textContent)")
+            images = page.eval_on_selector_all("img", "els => els.map(e => [e.getAttribute('src'), e.complete && e.naturalWidth > 0])")
+            tables = page.eval_on_selector_all("table", "els => els.length")
+        finally:
+            browser.close()
+    assert problems == []
+    assert requests and all(u.startswith(("file://", "data:")) for u in requests), requests
+    assert any("Table I" in h for h in headings) and tables >= 3
+    assert images and all(ok for _, ok in images), images
