@@ -18,4 +18,4 @@ zip:
 plot:
   x: simulate.layer0.loop_delay_arm_ms
   series: simulate.mpc.delay_compensation
-  metrics: [evaluate.ee_mean_mm, evaluate.ee_max_mm, simulate.layer0.diverged, simulate.layer1.diverged]
+  metrics: [simulate.layer0.ee_mean_mm, simulate.layer1.ee_mean_mm, simulate.layer0.diverged, simulate.layer1.diverged]
