@@ -94,7 +94,10 @@ def _simulate(ctx):
             barrier=np.zeros((n, 0)), barrier_names=[], mpc_update=update,
             solve_time_s=np.where(update, rng.uniform(0.004, 0.012, n), np.nan), iterations=update.astype(int),
             meta={"mode": cfg.mpc.base_mode, "localisation": cfg.localisation.kind, "status": "complete",
-                  "error_sources": ["jitter", "sag"], "region_frame": "world"},
+                  "error_sources": ["jitter", "sag"], "region_frame": "world", "dt_s": 0.01,
+                  "delay_compensation": "predict",
+                  "delay_ticks": {"arm_measurement": 1, "base_measurement": 1, "compute": 3, "arm_actuation": 1,
+                                  "base_actuation": 2}},
         )
         trace.save(ctx.out.path(f"layer{L}/trace.npz"))
         DepositedBead.from_trace(trace).save(ctx.out.path(f"layer{L}/bead.npz"))
@@ -178,7 +181,7 @@ def test_evaluate_measures_a_known_error_and_names_every_metric(store, task):
     assert "layer1.misalign_mean_mm" in m and "layer0.misalign_mean_mm" not in m
     doc = ev.load_json("evaluation.json")
     assert doc["labels"] == {"mode": "hybrid", "localisation": "external", "error_sources": ["jitter", "sag"],
-                             "region_frame": "world"}
+                             "region_frame": "world", "delay": "arm 50 ms, base 60 ms, predict"}
     assert doc["simulate"]["key"] == sim.key and doc["task"]["key"] == task.key
     for L in (0, 1):
         for f in ("icp.npz", "paired.npz", "spacing.npz", "series.npz"):
@@ -264,6 +267,7 @@ def test_the_report_joins_runs_by_label_and_shows_every_figure(compare):
     for a in [*evals, *sims]:
         assert a.key in html
     assert "6.75" in html  # the paper's L1 hybrid mean beside ours
+    assert "delay (sensing to acting)" in html and "arm 50 ms, base 60 ms, predict" in html
     hybrid_l1 = next(r for r in doc["table1"] if r["run"] == "hybrid / external" and r["layer"] == 1)
     assert hybrid_l1["mean_mm"] == pytest.approx(evals[1].metrics["layer0.ee_mean_mm"])
     assert hybrid_l1["paper_mean_mm"] == 6.75
