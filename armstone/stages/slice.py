@@ -46,7 +46,13 @@ class SliceConfig(StageConfig):
 def _domain_pattern(p: Any, bead_width_m: float) -> Any:
     from armstone.task.parametric import Pattern
 
+    if p.kind == "area_fill":
+        return Pattern(
+            kind=p.kind, width_m=0.0, pitch_m=p.pitch_m or bead_width_m, alternate=p.alternate,
+            angle_rad=p.angle_rad, perimeters=p.perimeters,
+        )
     radius = p.corner_radius_m if p.corner_radius_m is not None else p.width_m / 2 + bead_width_m / 2
+    min_radius = p.min_corner_radius_m if p.min_corner_radius_m is not None else p.width_m / 2 + bead_width_m / 4
     return Pattern(
         kind=p.kind,
         width_m=p.width_m,
@@ -55,6 +61,7 @@ def _domain_pattern(p: Any, bead_width_m: float) -> Any:
         alternate=getattr(p, "alternate", False),
         passes=getattr(p, "passes", 1),
         corner_radius_m=radius,
+        min_corner_radius_m=min(min_radius, radius),
     )
 
 
@@ -80,8 +87,10 @@ def _domain_outline(o: Any) -> Any:
     return ol.transformed(shape, o.offset_m, o.yaw_rad)
 
 
-def build_task(cfg: SliceConfig) -> Any:
+def build_task(cfg: SliceConfig, on_progress: Any = None) -> Any:
     """The :class:`armstone.task.PrintTask` a validated config describes (nothing is written).
+
+    ``on_progress(done, total)`` is called as layers are sliced (mesh sources).
 
     Raises
     ------
@@ -92,7 +101,7 @@ def build_task(cfg: SliceConfig) -> Any:
     from armstone.task.checks import PathCrossingError
 
     try:
-        return _build(cfg)
+        return _build(cfg, on_progress)
     except PathCrossingError as exc:
         raise InputError(
             f"{exc}; change the outline so that its band does not overlap itself, or set check_self_crossing: false",
@@ -101,7 +110,7 @@ def build_task(cfg: SliceConfig) -> Any:
         ) from None
 
 
-def _build(cfg: SliceConfig) -> Any:
+def _build(cfg: SliceConfig, on_progress: Any = None) -> Any:
     from armstone.errors import InputError
     from armstone.task.assemble import Placement, Process
     from armstone.task.band import BandError
@@ -135,25 +144,35 @@ def _build(cfg: SliceConfig) -> Any:
         except BandError as exc:
             raise InputError(
                 f"{exc} near ({exc.xy[0]:.3f}, {exc.xy[1]:.3f}) m; round the outline's corners "
-                "(pattern.corner_radius_m), space them further apart or narrow the band (pattern.width_m)",
+                "(pattern.corner_radius_m, pattern.min_corner_radius_m), space them further apart or narrow the "
+                "band (pattern.width_m)",
                 key="source.outline",
             ) from None
         except ValueError as exc:
             raise InputError(str(exc), key="source.pattern") from None
     if src.kind == "mesh":
         from armstone.task.mesh_slice import MeshPlacement
-        from armstone.task.mesh_task import mesh_task
+        from armstone.task.mesh_task import Contours, mesh_task
 
         mp = MeshPlacement(src.unit, (0.0, 0.0, 0.0), 0.0, src.drop_to_floor, src.centre_xy)
+        pattern = _domain_pattern(src.pattern, cfg.bead_width_m)
+        contours = Contours(src.contour_tolerance_m or cfg.bead_width_m / 4, pattern.min_corner_radius_m or 0.0)
         return mesh_task(
-            cfg.name, src.file, mp, _domain_pattern(src.pattern, cfg.bead_width_m), process, placement,
-            src.max_layers, src.require_watertight, src.contour_tolerance_m, window,
+            cfg.name, src.file, mp, pattern, process, placement, src.max_layers, src.require_watertight,
+            contours, window, _workspace(cfg), on_progress,
         )
     from armstone.task.gcode import read_gcode
     from armstone.task.gcode_task import gcode_task
 
     program = read_gcode(src.file, src.arc_tolerance_m)
     return gcode_task(cfg.name, program, process, placement, src.max_layers, window)
+
+
+def _workspace(cfg: SliceConfig) -> Any:
+    from armstone.task.sanity import Workspace
+
+    wb = cfg.world_bounds
+    return Workspace(tuple(wb.lower_m), tuple(wb.upper_m), wb.max_z_m)
 
 
 def check_task(task: Any, cfg: SliceConfig, file: str | None) -> None:
@@ -210,6 +229,7 @@ def task_metrics(task: Any) -> dict[str, float]:
     m["chord_min_m"] = chord_min
     m["travel_length_m"] = travel
     meta = task.meta
+    m.update({k: float(v) for k, v in meta.get("metrics", {}).items()})
     if meta.get("source") == "gcode":
         m["gcode.moves"] = float(meta["moves"])
         m["gcode.arcs"] = float(meta["arcs"])
@@ -227,7 +247,10 @@ def run(ctx: StageContext[SliceConfig]) -> dict[str, float]:
     cfg = ctx.config
     src_file = getattr(cfg.source, "file", None)
     ctx.log.info("building %s from a %s source", cfg.name, cfg.source.kind)
-    task = build_task(cfg)
+    with _LazyBar(ctx, "layers", "layer") as tick:
+        task = build_task(cfg, tick)
+    for w in task.meta.get("warnings", []):
+        ctx.log.warning("%s", w)
     check_task(task, cfg, src_file)
     volume = PrintedVolume.from_task(task)
     with ctx.progress.task("outputs", total=4, unit="file") as bar:
@@ -244,6 +267,28 @@ def run(ctx: StageContext[SliceConfig]) -> dict[str, float]:
     metrics = task_metrics(task)
     metrics["volume_faces"] = float(mesh.n_faces)
     return metrics
+
+
+class _LazyBar:
+    """A progress bar opened on the first ``tick(done, total)``, once the total is known."""
+
+    def __init__(self, ctx: StageContext[SliceConfig], desc: str, unit: str) -> None:
+        self.ctx, self.desc, self.unit = ctx, desc, unit
+        self.cm: Any = None
+        self.bar: Any = None
+
+    def __enter__(self) -> _LazyBar:
+        return self
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            self.cm = self.ctx.progress.task(self.desc, total=total, unit=self.unit)
+            self.bar = self.cm.__enter__()
+        self.bar.update(done)
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.cm is not None:
+            self.cm.__exit__(*exc)
 
 
 STAGE = StageDef(

@@ -122,6 +122,14 @@ class _Band(_Model):
         description="radius sharp outline corners are rounded to, metres; default half the band plus half a bead "
         "(chosen here: the smallest radius at which the band's inner edge keeps a bead-wide turn instead of folding)",
     )
+    min_corner_radius_m: OptionalMetres = Field(
+        None,
+        ge=0,
+        description="where two corners are too close for corner_radius_m, each gets the largest radius that fits, "
+        "down to this, metres; default half the band plus a quarter bead (chosen here: the band's inner edge still "
+        "turns on a quarter-bead radius; below half the band it folds). In a mesh slice, a convex feature without "
+        "room for it is left out where the band cannot reach, and counted (metric band.trimmed_features)",
+    )
 
 
 class CrossHatch(_Band):
@@ -155,7 +163,26 @@ class Contour(_Band):
     passes: int = Field(1, ge=1, description="number of passes spread over the band's width (default 1: the outline itself)")
 
 
-Pattern = Annotated[Union[CrossHatch, ZigZag, Contour], Field(discriminator="kind")]
+class AreaFill(_Model):
+    """Perimeters along the area's edge, then a zig-zag raster over the rest: for solid slices (a slab, a
+    floor tile). A parametric outline must be closed and is the area's edge."""
+
+    kind: Literal["area_fill"]
+    pitch_m: OptionalMetres = Field(
+        None, gt=0, description="distance between neighbouring bead centrelines, metres; default the bead width "
+        "(chosen here: beads side by side, neither gaps nor overlap)"
+    )
+    angle_rad: Radians = Field(
+        0.7853981633974483, description="raster direction from the x axis on even layers, radians (chosen here: "
+        "45 deg, desktop slicers' default fill angle)"
+    )
+    alternate: bool = Field(True, description="odd layers turn the raster by 90 deg (chosen here: crossed layers bond, as slicers do)")
+    perimeters: int = Field(
+        1, ge=0, le=50, description="loops along the edge before the raster (chosen here: one gives the edge a clean line)"
+    )
+
+
+Pattern = Annotated[Union[CrossHatch, ZigZag, Contour, AreaFill], Field(discriminator="kind")]
 
 
 # ------------------------------------------------------------------------------------ sources
@@ -180,8 +207,10 @@ class MeshSource(_Model):
     pattern: Pattern
     max_layers: int | None = Field(None, ge=1, description="slice only the lowest layers")
     require_watertight: bool = Field(True, description="refuse meshes with open edges")
-    contour_tolerance_m: Metres = Field(
-        5e-5, gt=0, description="contours are simplified to this distance, metres (chosen here: far below a bead)"
+    contour_tolerance_m: OptionalMetres = Field(
+        None, gt=0, description="how far cleaning may move a slice contour (it merges near-collinear and very short "
+        "segments; the distance reached is metric contour.displacement_max_m), metres; default a quarter bead "
+        "(chosen here: 1.5 mm for a 6 mm bead merges a decimated mesh's short segments and stays small beside the bead)"
     )
 
 

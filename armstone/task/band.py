@@ -41,11 +41,74 @@ def _turns(points: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray, np
     return t, lengths, np.arctan2(cross, dot)
 
 
-def fillet(outline: Outline, radius_m: float, tol_m: float = 1e-5) -> Outline:
-    """Round every corner of a polyline with a circular arc of ``radius_m``.
+@dataclass(frozen=True)
+class CornerReport:
+    """How the corners of one outline were rounded.
+
+    Attributes
+    ----------
+    corners : int
+        Vertices that turn by more than one arc step (the rest are a densely sampled curve).
+    reduced : int
+        Corners rounded with less than the configured radius (no room for it).
+    min_radius_m : float
+        Smallest radius used, metres (``inf`` when there is no corner).
+    tight_xy : ndarray, shape (k, 2)
+        Corners that would need less than the minimum radius, where they are.
+    tight_convex : ndarray of bool, shape (k,)
+        Whether each of those turns left (convex for a counter-clockwise outline).
+    """
+
+    corners: int
+    reduced: int
+    min_radius_m: float
+    tight_xy: np.ndarray
+    tight_convex: np.ndarray
+
+
+def _fitted_trims(want: np.ndarray, lengths: np.ndarray, closed: bool) -> np.ndarray:
+    """Largest trims ``<= want`` whose two ends fit on every segment.
+
+    A segment that is too short scales the trims at both its ends down until they fill it; the
+    slack left where a corner was held back by its other segment is then shared out again (half
+    to each end, a few rounds), so a corner is never cut more than its neighbours force.
+    """
+
+    def ends(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # trims at the start and end of each segment
+        if closed:
+            return t, np.roll(t, -1)
+        tr = np.concatenate([[0.0], t, [0.0]])
+        return tr[:-1], tr[1:]
+
+    def seg_of(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # per vertex: its incoming, outgoing segment
+        if closed:
+            return np.roll(v, 1), v
+        return v[:-1], v[1:]
+
+    a, b = ends(want)
+    need = a + b
+    scale = np.where(need > lengths, lengths / np.maximum(need, 1e-300), 1.0)
+    s_in, s_out = seg_of(scale)
+    trim = want * np.minimum(s_in, s_out)
+    for _ in range(8):
+        a, b = ends(trim)
+        slack = np.maximum(lengths - a - b, 0.0)
+        g_in, g_out = seg_of(slack / 2)
+        grown = np.minimum(want, trim + np.minimum(g_in, g_out))
+        if np.allclose(grown, trim, rtol=0, atol=1e-12):
+            break
+        trim = grown
+    return trim
+
+
+def round_corners(
+    outline: Outline, radius_m: float, tol_m: float = 1e-5, min_radius_m: float | None = None
+) -> tuple[Outline, CornerReport]:
+    """Round every corner of a polyline with a circular arc of ``radius_m``, or less where it must.
 
     Vertices that turn by less than one arc step (the chord tolerance ``tol_m`` at this radius)
-    are left as they are; densely sampled curves pass through unchanged.
+    are left as they are; densely sampled curves pass through unchanged. Where two corners are
+    too close for ``radius_m``, each gets the largest radius that fits (:func:`_fitted_trims`).
 
     Parameters
     ----------
@@ -54,49 +117,75 @@ def fillet(outline: Outline, radius_m: float, tol_m: float = 1e-5) -> Outline:
         Fillet radius, metres.
     tol_m : float
         Largest distance between the sampled arc and the true one, metres.
+    min_radius_m : float, optional
+        Smallest radius allowed. ``None``: the configured radius or nothing (a corner without room
+        for it raises). Corners that would need less are rounded as far as they fit and listed in
+        the report's ``tight_xy``; the caller decides what to do with them.
+
+    Returns
+    -------
+    Outline, CornerReport
 
     Raises
     ------
     BandError
-        When two neighbouring fillets do not fit on the segment between them.
+        Only when ``min_radius_m`` is None: two neighbouring fillets do not fit on the segment
+        between them.
     """
+    empty = CornerReport(0, 0, math.inf, np.zeros((0, 2)), np.zeros(0, dtype=bool))
     if radius_m <= 0:
-        return outline
+        return outline, empty
     pts = outline.points
     closed = outline.closed
     t, lengths, turn = _turns(pts, closed)
     step = 2.0 * math.acos(max(-1.0, 1.0 - tol_m / radius_m))
     vidx = np.arange(len(pts)) if closed else np.arange(1, len(pts) - 1)
     do = np.abs(turn) >= step
-    trim = np.where(do, radius_m * np.tan(np.abs(turn) / 2.0), 0.0)
-    # trim on each segment from its two ends must fit
-    if closed:
-        need = trim + np.roll(trim, -1)  # segment j runs from vertex j to j+1
+    half_tan = np.tan(np.abs(turn) / 2.0)
+    want = np.where(do, radius_m * half_tan, 0.0)
+    if min_radius_m is None:
+        if closed:
+            need = want + np.roll(want, -1)  # segment j runs from vertex j to j+1
+        else:
+            tr = np.concatenate([[0.0], want, [0.0]])
+            need = tr[:-1] + tr[1:]
+        bad = np.flatnonzero(need > lengths + 1e-12)
+        if len(bad):
+            j = int(bad[0])
+            raise BandError(
+                f"corners too close for a {radius_m * 1000:.1f} mm fillet: a {lengths[j] * 1000:.1f} mm "
+                f"segment needs {need[j] * 1000:.1f} mm",
+                pts[j],
+            )
+        trim = want
     else:
-        tr = np.concatenate([[0.0], trim, [0.0]])
-        need = tr[:-1] + tr[1:]
-    bad = np.flatnonzero(need > lengths + 1e-12)
-    if len(bad):
-        j = int(bad[0])
-        raise BandError(
-            f"corners too close for a {radius_m * 1000:.1f} mm fillet: a {lengths[j] * 1000:.1f} mm "
-            f"segment needs {need[j] * 1000:.1f} mm",
-            pts[j],
-        )
+        trim = _fitted_trims(want, lengths, closed)
+    radius = np.where(do, trim / np.where(do, half_tan, 1.0), math.inf)
+    reduced = do & (radius < radius_m * (1 - 1e-9))
+    tight = do & (radius < (min_radius_m or 0.0) * (1 - 1e-9))
+    report = CornerReport(
+        corners=int(do.sum()),
+        reduced=int(reduced.sum()),
+        min_radius_m=float(radius[do].min()) if do.any() else math.inf,
+        tight_xy=pts[vidx[tight]],
+        tight_convex=turn[tight] > 0,
+    )
     out: list[np.ndarray] = [] if closed else [pts[:1]]
     for k, vi in enumerate(vidx):
-        if not do[k]:
+        if not do[k] or trim[k] <= 1e-12:
             out.append(pts[vi : vi + 1])
             continue
+        r = float(radius[k])
         t_in = t[(vi - 1) % len(t)]
         a = pts[vi] - trim[k] * t_in
         sgn = 1.0 if turn[k] > 0 else -1.0
         normal_in = sgn * np.array([-t_in[1], t_in[0]])
-        centre = a + radius_m * normal_in
-        n_arc = int(math.ceil(abs(turn[k]) / step))
+        centre = a + r * normal_in
+        arc_step = 2.0 * math.acos(max(-1.0, 1.0 - tol_m / r))
+        n_arc = int(math.ceil(abs(turn[k]) / arc_step))
         ang0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
         ang = ang0 + turn[k] * np.arange(n_arc + 1) / n_arc
-        out.append(centre + radius_m * np.stack([np.cos(ang), np.sin(ang)], axis=1))
+        out.append(centre + r * np.stack([np.cos(ang), np.sin(ang)], axis=1))
     if not closed:
         out.append(pts[-1:])
     new = np.concatenate(out)
@@ -104,7 +193,18 @@ def fillet(outline: Outline, radius_m: float, tol_m: float = 1e-5) -> Outline:
     new = new[keep]
     if closed and np.linalg.norm(new[-1] - new[0]) < 1e-12:
         new = new[:-1]
-    return Outline(new, closed)
+    return Outline(new, closed), report
+
+
+def fillet(outline: Outline, radius_m: float, tol_m: float = 1e-5) -> Outline:
+    """Round every corner of a polyline with a circular arc of ``radius_m`` (no less).
+
+    Raises
+    ------
+    BandError
+        When two neighbouring fillets do not fit on the segment between them.
+    """
+    return round_corners(outline, radius_m, tol_m)[0]
 
 
 @dataclass(frozen=True)

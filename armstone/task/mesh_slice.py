@@ -15,9 +15,7 @@ from typing import Any
 import numpy as np
 
 from armstone.errors import InputError
-
-#: Metres per mesh unit.
-UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "in": 25.4e-3}
+from armstone.task.sanity import UNITS, PartLimits, check_part_size
 
 
 @dataclass(frozen=True)
@@ -45,8 +43,28 @@ class MeshPlacement:
     centre_xy: bool = False
 
 
-def load_mesh(path: str | Path, placement: MeshPlacement, require_watertight: bool = True) -> Any:
+def load_mesh(
+    path: str | Path,
+    placement: MeshPlacement,
+    require_watertight: bool = True,
+    limits: PartLimits | None = None,
+    world_yaw_rad: float = 0.0,
+) -> Any:
     """Read a mesh with trimesh, check it, and place it.
+
+    The size check (``limits``) runs on the raw file's bounding box, before the vertices are
+    merged or anything is sliced, so a wrong unit is told at once.
+
+    Parameters
+    ----------
+    path : str or Path
+    placement : MeshPlacement
+    require_watertight : bool
+    limits : PartLimits, optional
+        Refuse a part that cannot fit or is too small, naming the likely unit
+        (:func:`armstone.task.sanity.check_part_size`).
+    world_yaw_rad : float
+        Yaw the task frame gets in the world, radians (the size check turns the part by it).
 
     Returns
     -------
@@ -56,7 +74,7 @@ def load_mesh(path: str | Path, placement: MeshPlacement, require_watertight: bo
     Raises
     ------
     InputError
-        Unreadable, empty or (when required) not watertight.
+        Unreadable, empty, not finite, of the wrong size or (when required) not watertight.
     """
     import trimesh
 
@@ -64,11 +82,23 @@ def load_mesh(path: str | Path, placement: MeshPlacement, require_watertight: bo
     if placement.unit not in UNITS:
         raise InputError(f"unknown mesh unit {placement.unit!r}; use one of {', '.join(UNITS)}", file=str(p))
     try:
-        mesh = trimesh.load(p, force="mesh", process=True)
+        mesh = trimesh.load(p, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds for a bad file
         raise InputError(f"cannot read the mesh ({type(exc).__name__}: {exc}); give an STL, OBJ or PLY file", file=str(p)) from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise InputError("the mesh is empty (no triangles); give a solid with faces", file=str(p))
+    v = np.asarray(mesh.vertices, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise InputError("the mesh has coordinates that are not finite numbers (nan or inf); repair it", file=str(p))
+    if limits is not None:
+        yaw = placement.yaw_rad + world_yaw_rad
+        c, s = math.cos(yaw), math.sin(yaw)
+        xy = v[:, :2] @ np.array([[c, s], [-s, c]])
+        ext = np.array([np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), np.ptp(v[:, 2])])
+        check_part_size(ext, placement.unit, limits, str(p))
+    mesh.process(validate=False)
+    if len(mesh.faces) == 0:
+        raise InputError("the mesh has no triangle with three distinct corners; give a solid with faces", file=str(p))
     if require_watertight and not mesh.is_watertight:
         open_edges = int(len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)))
         raise InputError(

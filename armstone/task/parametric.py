@@ -15,8 +15,9 @@ import numpy as np
 
 from armstone.task import outline as outlines
 from armstone.task import patterns
+from armstone.task.area_fill import AreaFill, area_fill_path
 from armstone.task.assemble import Placement, Process, assemble_task, check_crossings, make_layer
-from armstone.task.band import Band, fillet
+from armstone.task.band import Band, BandError, CornerReport, round_corners
 from armstone.task.outline import Outline
 from armstone.task.print_task import PrintTask
 from armstone.task.resample import densify
@@ -29,11 +30,13 @@ class Pattern:
     Attributes
     ----------
     kind : str
-        ``"cross_hatch"``, ``"zig_zag"`` or ``"contour"``.
+        ``"cross_hatch"``, ``"zig_zag"``, ``"contour"`` (bands along the outline) or
+        ``"area_fill"`` (perimeters and a raster over the area the closed outline encloses).
     width_m : float
-        Band width between the outermost bead centrelines, metres.
+        Band width between the outermost bead centrelines, metres (band patterns).
     pitch_m : float
-        Line spacing (cross-hatch: square to the lines; zig-zag: along the band), metres.
+        Line spacing (cross-hatch: square to the lines; zig-zag: along the band; area fill:
+        between neighbouring bead centrelines), metres.
     tilt_rad : float
         Cross-hatch line angle from the band's normal, radians.
     alternate : bool
@@ -42,6 +45,13 @@ class Pattern:
         Contour: number of parallel passes across the band.
     corner_radius_m : float
         Radius the outline's sharp corners are rounded to before the band is laid, metres.
+    min_corner_radius_m : float, optional
+        Where two corners are too close for ``corner_radius_m``, each gets the largest radius that
+        fits down to this, metres; ``None``: the full radius or a :class:`BandError`.
+    angle_rad : float
+        Area fill: raster direction from the x axis on even layers, radians.
+    perimeters : int
+        Area fill: loops along the edge before the raster.
     """
 
     kind: str
@@ -51,6 +61,14 @@ class Pattern:
     alternate: bool = True
     passes: int = 1
     corner_radius_m: float = 0.0
+    min_corner_radius_m: float | None = None
+    angle_rad: float = math.pi / 4
+    perimeters: int = 1
+
+
+def area_fill_of(pattern: Pattern) -> AreaFill:
+    """The :class:`AreaFill` an ``area_fill`` pattern describes."""
+    return AreaFill(pattern.pitch_m, pattern.angle_rad, pattern.alternate, pattern.perimeters)
 
 
 def band_uv(band: Band, pattern: Pattern, layer_index: int) -> np.ndarray:
@@ -68,9 +86,27 @@ def band_uv(band: Band, pattern: Pattern, layer_index: int) -> np.ndarray:
 
 def prepare_band(outline: Outline, pattern: Pattern) -> Band:
     """Round the outline's corners and set up band coordinates; raises if the band would fold."""
-    band = Band.along(fillet(outline, pattern.corner_radius_m))
+    return rounded_band(outline, pattern)[0]
+
+
+def rounded_band(outline: Outline, pattern: Pattern) -> tuple[Band, CornerReport]:
+    """:func:`prepare_band` and how its corners were rounded.
+
+    Raises
+    ------
+    BandError
+        A corner has no room for ``pattern.min_corner_radius_m`` (or, without a minimum, for the
+        full radius), or the band folds.
+    """
+    rounded, report = round_corners(outline, pattern.corner_radius_m, min_radius_m=pattern.min_corner_radius_m)
+    if len(report.tight_xy):
+        raise BandError(
+            f"corners too close for a fillet of at least {(pattern.min_corner_radius_m or 0.0) * 1000:.1f} mm",
+            report.tight_xy[0],
+        )
+    band = Band.along(rounded)
     band.check(pattern.width_m / 2)
-    return band
+    return band, report
 
 
 def band_path(band: Band, pattern: Pattern, layer_index: int, max_step_m: float = 1e-3) -> np.ndarray:
@@ -136,24 +172,64 @@ def parametric_task(
     """
     if n_layers < 1:
         raise ValueError("a task needs at least one layer")
-    band = prepare_band(outline, pattern)
+    if pattern.kind == "area_fill":
+        paths, meta = _area_paths(outline, pattern, process.bead_width_m)
+    else:
+        band, corners = rounded_band(outline, pattern)
+        paths = {p: band_path(band, pattern, p) for p in ((0, 1) if pattern.alternate else (0,))}
+        meta = {
+            "source": "parametric",
+            "centreline_length_m": band.length_m,
+            "metrics": {
+                "fillets.corners": float(corners.corners),
+                "fillets.reduced_corners": float(corners.reduced),
+                "fillets.min_radius_m": float(min(corners.min_radius_m, pattern.corner_radius_m)),
+            },
+        }
     layers = []
     h = process.layer_height_m
     checked: set[int] = set()
     for k in range(n_layers):
-        xy = band_path(band, pattern, k)
-        flags = np.ones(len(xy) - 1, dtype=bool)
-        parity = k % 2 if pattern.alternate else 0
+        parity = k % 2 if len(paths) == 2 else 0
+        xy, flags = paths[parity] if isinstance(paths[parity], tuple) else (paths[parity], None)
+        if flags is None:
+            flags = np.ones(len(xy) - 1, dtype=bool)
         if crossing_window_m is not None and parity not in checked:  # same parity, same geometry
             check_crossings(xy, flags, crossing_window_m, k)
             checked.add(parity)
         if reverse_odd_layers and k % 2 == 1:
-            xy = xy[::-1]
+            xy, flags = xy[::-1], flags[::-1]
         z_top = (k + 1) * h
         xyz = np.column_stack([xy, np.full(len(xy), z_top + process.lift_m)])
         layers.append(make_layer(k, xyz, flags, process, placement, z_top_m=z_top, height_m=h))
-    return assemble_task(name, layers, process, {"source": "parametric", "centreline_length_m": band.length_m},
-                         layer_height_m=h)
+    return assemble_task(name, layers, process, meta, layer_height_m=h)
+
+
+def _area_paths(outline: Outline, pattern: Pattern, bead_width_m: float) -> tuple[dict, dict]:
+    """Area-fill paths (xy, flags) per layer parity of the area a closed outline encloses."""
+    import shapely
+
+    if not outline.closed:
+        raise ValueError("area fill needs a closed outline (the edge of the area to fill)")
+    region = shapely.Polygon(outline.points)
+    if not region.is_valid or region.area <= 0:
+        raise ValueError("area fill needs an outline that does not cross itself")
+    fill = area_fill_of(pattern)
+    paths, reports = {}, []
+    for p in (0, 1) if fill.alternate else (0,):
+        xy, flags, rep = area_fill_path(region, fill, bead_width_m, p)
+        paths[p] = (xy, flags)
+        reports.append(rep)
+    meta = {
+        "source": "parametric",
+        "area_m2": float(region.area),
+        "metrics": {
+            "fill.perimeter_loops": float(reports[0].perimeter_loops),
+            "fill.raster_lines": float(reports[0].raster_lines),
+            "fill.chains": float(max(r.chains for r in reports)),
+        },
+    }
+    return paths, meta
 
 
 # ---------------------------------------------------------------------------------------------
