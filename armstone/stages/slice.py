@@ -87,10 +87,11 @@ def _domain_outline(o: Any) -> Any:
     return ol.transformed(shape, o.offset_m, o.yaw_rad)
 
 
-def build_task(cfg: SliceConfig, on_progress: Any = None) -> Any:
+def build_task(cfg: SliceConfig, on_progress: Any = None, on_lines: Any = None) -> Any:
     """The :class:`armstone.task.PrintTask` a validated config describes (nothing is written).
 
-    ``on_progress(done, total)`` is called as layers are sliced (mesh sources).
+    ``on_progress(done, total)`` is called as layers are built, ``on_lines(done, total)`` as a
+    G-code file is read.
 
     Raises
     ------
@@ -101,7 +102,7 @@ def build_task(cfg: SliceConfig, on_progress: Any = None) -> Any:
     from armstone.task.checks import PathCrossingError
 
     try:
-        return _build(cfg, on_progress)
+        return _build(cfg, on_progress, on_lines)
     except PathCrossingError as exc:
         raise InputError(
             f"{exc}; change the outline so that its band does not overlap itself, or set check_self_crossing: false",
@@ -110,7 +111,7 @@ def build_task(cfg: SliceConfig, on_progress: Any = None) -> Any:
         ) from None
 
 
-def _build(cfg: SliceConfig, on_progress: Any = None) -> Any:
+def _build(cfg: SliceConfig, on_progress: Any = None, on_lines: Any = None) -> Any:
     from armstone.errors import InputError
     from armstone.task.assemble import Placement, Process
     from armstone.task.band import BandError
@@ -161,11 +162,13 @@ def _build(cfg: SliceConfig, on_progress: Any = None) -> Any:
             cfg.name, src.file, mp, pattern, process, placement, src.max_layers, src.require_watertight,
             contours, window, _workspace(cfg), on_progress,
         )
-    from armstone.task.gcode import read_gcode
+    from armstone.task.gcode import GcodeChecks, read_gcode
     from armstone.task.gcode_task import gcode_task
 
-    program = read_gcode(src.file, src.arc_tolerance_m)
-    return gcode_task(cfg.name, program, process, placement, src.max_layers, window)
+    checks = GcodeChecks(src.arc_tolerance_m, src.arc_radius_tolerance_m, src.z_tolerance_m, src.truncated)
+    program = read_gcode(src.file, checks=checks, on_progress=on_lines)
+    return gcode_task(cfg.name, program, process, placement, src.max_layers, window, src.first_travel,
+                      _workspace(cfg), on_progress)
 
 
 def _workspace(cfg: SliceConfig) -> Any:
@@ -247,8 +250,8 @@ def run(ctx: StageContext[SliceConfig]) -> dict[str, float]:
     cfg = ctx.config
     src_file = getattr(cfg.source, "file", None)
     ctx.log.info("building %s from a %s source", cfg.name, cfg.source.kind)
-    with _LazyBar(ctx, "layers", "layer") as tick:
-        task = build_task(cfg, tick)
+    with _LazyBar(ctx, "layers", "layer") as tick, _LazyBar(ctx, "G-code lines", "line") as lines:
+        task = build_task(cfg, tick, lines)
     for w in task.meta.get("warnings", []):
         ctx.log.warning("%s", w)
     check_task(task, cfg, src_file)

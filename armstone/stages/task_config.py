@@ -221,6 +221,24 @@ class GcodeSource(_Model):
     file: InputFile = Field(description="G-code file, relative to the YAML file that names it")
     max_layers: int | None = Field(None, ge=1, description="import only the first layers")
     arc_tolerance_m: Metres = Field(1e-5, gt=0, description="chord error allowed when G2/G3 arcs become lines, metres (chosen here: 0.01 mm)")
+    arc_radius_tolerance_m: Metres = Field(
+        5e-5, gt=0, description="an arc whose start and end radii differ by more than this is warned about and drawn as "
+        "a spiral between them, metres (chosen here: 0.05 mm, 25 times the rounding of slicers' 3-decimal mm coordinates)"
+    )
+    z_tolerance_m: Metres = Field(
+        1e-4, ge=0, description="a move below the floor (z = 0) or, once printing has started, below the first layer by "
+        "more than this is refused, metres (chosen here: 0.1 mm, well under any layer; slicers write Z to 1 um)"
+    )
+    truncated: Literal["refuse", "warn"] = Field(
+        "refuse", description="a file cut short (last line without a newline and no end block, fewer layers than the "
+        "header declares, or a last layer under half the one below and no end block): refuse it, or warn and leave out "
+        "its partial last layer (chosen here: refuse; a cut file is rarely what was meant)"
+    )
+    first_travel: Literal["drop", "keep"] = Field(
+        "drop", description="the travel before the first extrusion (from the machine's home after G28, or a purge line): "
+        "drop it so the first layer starts where printing starts, or keep it and warn (chosen here: drop; the robot has "
+        "no machine home)"
+    )
 
 
 Source = Annotated[Union[ParametricSource, MeshSource, GcodeSource], Field(discriminator="kind")]

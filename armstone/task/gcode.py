@@ -4,9 +4,17 @@ Handled: G0/G1 moves, G2/G3 arcs in the XY plane (I/J centre offsets or R radius
 G90/G91 (absolute/relative axes), M82/M83 (absolute/relative E), G92 (set position, E resets),
 G20/G21 (inches/millimetres), G28 (homing: the named axes, or all, go to 0), retractions, layer
 markers of both slicers (``;LAYER_CHANGE`` with ``;Z:``/``;HEIGHT:``, and ``;LAYER:n``) and their
-feature types (``;TYPE:``). Travel moves are kept and flagged as not extruding. Commands that do
-not move the nozzle (temperatures, fans, ...) are skipped and counted. A line that cannot be read
-raises :class:`armstone.errors.InputError` as ``FILE:LINE: what is wrong``.
+feature types (``;TYPE:``), numbers with exponents (:mod:`armstone.task.gcode_words`). Travel
+moves are kept and flagged as not extruding. Commands that do not move the nozzle (temperatures,
+fans, ...) are skipped and counted.
+
+Refused as ``FILE:LINE: what is wrong`` (:class:`armstone.errors.InputError`): a line that
+cannot be read, a move below the floor or, once printing has started, below the first layer (by
+more than ``z_tolerance_m``), a coordinate beyond any print, and a file cut short
+(:mod:`armstone.task.gcode_checks`; with ``truncated="warn"`` its partial last layer is dropped
+instead). Warned about, with line numbers: arcs whose start and end radii disagree by more than
+``arc_radius_tolerance_m`` (drawn as a spiral from one radius to the other), and a file without
+an end block.
 """
 
 from __future__ import annotations
@@ -14,18 +22,45 @@ from __future__ import annotations
 import math
 import re
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from armstone.errors import InputError
+from armstone.task.gcode_checks import declared_layers, is_end_line, truncation
+from armstone.task.gcode_words import MAX_COORD_M, first_word, words
 
-_WORD = re.compile(r"\s*([A-Za-z])\s*([-+]?(?:\d+\.?\d*|\.\d+))")
 _MOTION = {"G0", "G1", "G2", "G3"}
 _MACRO = re.compile(r"^[A-Za-z_]{2,}")
 _MARKER = re.compile(r"^\s*;\s*(LAYER_CHANGE|LAYER:\s*-?\d)", re.MULTILINE | re.IGNORECASE)
 _AXES = "XYZ"
+#: Lines between progress reports.
+_PROGRESS_EVERY = 20_000
+
+
+@dataclass(frozen=True)
+class GcodeChecks:
+    """How strictly a G-code file is read.
+
+    Attributes
+    ----------
+    arc_tolerance_m : float
+        Largest distance between an arc and the chords that replace it, metres.
+    arc_radius_tolerance_m : float
+        An arc whose start and end radii differ by more than this is warned about, metres.
+    z_tolerance_m : float
+        A move below the floor (z = 0) or, after the first extrusion, below the first layer by
+        more than this is refused, metres.
+    truncated : str
+        ``"refuse"`` a file cut short, or ``"warn"``: drop its cut line and partial last layer.
+    """
+
+    arc_tolerance_m: float = 1e-5
+    arc_radius_tolerance_m: float = 5e-5
+    z_tolerance_m: float = 1e-4
+    truncated: str = "refuse"
 
 
 @dataclass
@@ -46,6 +81,8 @@ class GcodeLayer:
         Layer thickness (``;HEIGHT:``, or the step from the layer below).
     first_line : int
         1-based line where the layer starts.
+    lines : ndarray of int, shape (m,)
+        The line each point comes from (the first: where the layer starts).
     """
 
     points_m: np.ndarray
@@ -54,11 +91,15 @@ class GcodeLayer:
     z_m: float
     height_m: float | None
     first_line: int
+    lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 @dataclass
 class GcodeProgram:
-    """Everything :func:`parse_gcode` read from a file."""
+    """Everything :func:`parse_gcode` read from a file.
+
+    ``warnings`` holds ``(line, message)`` pairs (line 0: the whole file).
+    """
 
     layers: list[GcodeLayer]
     feature_names: list[str]
@@ -68,6 +109,10 @@ class GcodeProgram:
     retractions: int = 0
     arcs: int = 0
     dropped_layers: int = 0
+    warnings: list[tuple[int, str]] = field(default_factory=list)
+    arcs_off_radius: int = 0
+    truncated_dropped: int = 0
+    file: str = "<gcode>"
 
 
 class _State:
@@ -81,33 +126,18 @@ class _State:
         self.motion = "G1"
 
 
-def _words(code: str, file: str, lineno: int) -> dict[str, float]:
-    words: dict[str, float] = {}
-    pos = 0
-    for m in _WORD.finditer(code):
-        gap = code[pos : m.start()].strip()
-        if gap:
-            raise InputError(f"cannot read {gap!r} in {code.strip()!r}", file=file, line=lineno)
-        letter = m.group(1).upper()
-        if letter in words and letter not in "GM":
-            raise InputError(f"{letter} given twice in {code.strip()!r}", file=file, line=lineno)
-        if letter in ("G", "M") and letter in words:
-            raise InputError(f"two commands on one line: {code.strip()!r}", file=file, line=lineno)
-        words[letter] = float(m.group(2))
-        pos = m.end()
-    rest = code[pos:].strip()
-    if rest:
-        raise InputError(f"cannot read {rest!r} in {code.strip()!r}", file=file, line=lineno)
-    return words
-
-
 def _arc_points(
     start: np.ndarray, end: np.ndarray, centre: np.ndarray, clockwise: bool, tol_m: float
 ) -> np.ndarray:
-    """Points along an XY arc from ``start`` to ``end`` about ``centre`` (end included, start not)."""
+    """Points along an XY arc from ``start`` to ``end`` about ``centre`` (end included, start not).
+
+    Where the start and end radii differ, the radius changes linearly with the angle (a spiral
+    that meets both ends), so the path has no jump at the end.
+    """
     r0 = start[:2] - centre
     r1 = end[:2] - centre
-    radius = float(np.hypot(*r0))
+    rad0, rad1 = float(np.hypot(*r0)), float(np.hypot(*r1))
+    radius = max(rad0, rad1)
     a0 = math.atan2(r0[1], r0[0])
     a1 = math.atan2(r1[1], r1[0])
     sweep = a1 - a0
@@ -120,9 +150,10 @@ def _arc_points(
     n = max(1, int(math.ceil(abs(sweep) / step)))
     f = np.arange(1, n + 1) / n
     ang = a0 + sweep * f
+    rad = rad0 + (rad1 - rad0) * f
     pts = np.empty((n, 3))
-    pts[:, 0] = centre[0] + radius * np.cos(ang)
-    pts[:, 1] = centre[1] + radius * np.sin(ang)
+    pts[:, 0] = centre[0] + rad * np.cos(ang)
+    pts[:, 1] = centre[1] + rad * np.sin(ang)
     pts[:, 2] = start[2] + (end[2] - start[2]) * f
     pts[-1] = end
     return pts
@@ -137,7 +168,13 @@ def _dialect(text_head: str) -> str:
     return "unknown"
 
 
-def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5) -> GcodeProgram:
+def parse_gcode(
+    text: str,
+    file: str = "<gcode>",
+    arc_tolerance_m: float | None = None,
+    checks: GcodeChecks = GcodeChecks(),
+    on_progress: Callable[[int, int], None] | None = None,
+) -> GcodeProgram:
     """Parse G-code text.
 
     Parameters
@@ -145,9 +182,12 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
     text : str
         The file's content.
     file : str
-        Name used in error messages.
-    arc_tolerance_m : float
-        Largest distance between an arc and the chords that replace it, metres.
+        Name used in messages.
+    arc_tolerance_m : float, optional
+        Overrides ``checks.arc_tolerance_m``.
+    checks : GcodeChecks
+    on_progress : callable, optional
+        ``on_progress(lines_done, lines_total)`` every few thousand lines.
 
     Returns
     -------
@@ -156,19 +196,27 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
     Raises
     ------
     InputError
-        ``FILE:LINE: ...`` for a line that cannot be read; ``FILE: ...`` when no move extrudes.
+        ``FILE:LINE: ...`` for a line that cannot be read, a move below the floor or the first
+        layer, a file cut short; ``FILE: ...`` when no move extrudes.
     """
+    arc_tol = checks.arc_tolerance_m if arc_tolerance_m is None else arc_tolerance_m
     st = _State()
     features: list[str] = []
     feat_index: dict[str, int] = {}
     feature = -1
     skipped: Counter = Counter()
+    warnings: list[tuple[int, str]] = []
     layers: list[GcodeLayer] = []
     cur: dict | None = None
     # with layer markers, moves before the first one (start G-code, purge lines) are not the print
     markers = _MARKER.search(text) is not None
     dropped = 0
-    moves = retractions = arcs = 0
+    moves = retractions = arcs = off_radius = 0
+    first_z: float | None = None  # height of the first extrusion inside a layer
+    last_ext_line = 0
+    end_block = False
+    n_markers = 0
+    worst_radius = (0.0, 0)  # disagreement, line
 
     def close_layer() -> None:
         nonlocal cur, dropped
@@ -178,7 +226,8 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
                 pts = np.asarray(cur["pts"])
                 z = cur["z"] if cur["z"] is not None else float(pts[1:][flags, 2].max())
                 layers.append(
-                    GcodeLayer(pts, flags, np.asarray(cur["feat"], dtype=np.int64), z, cur["h"], cur["line"])
+                    GcodeLayer(pts, flags, np.asarray(cur["feat"], dtype=np.int64), z, cur["h"], cur["line"],
+                               np.asarray(cur["lines"], dtype=np.int64))
                 )
             else:
                 dropped += 1
@@ -187,15 +236,23 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
     def open_layer(lineno: int, z: float | None, h: float | None) -> None:
         nonlocal cur
         close_layer()
-        cur = {"pts": [tuple(st.pos)], "ext": [], "feat": [], "z": z, "h": h, "line": lineno}
+        cur = {"pts": [tuple(st.pos)], "ext": [], "feat": [], "z": z, "h": h, "line": lineno, "lines": [lineno]}
 
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    lines = text.splitlines()
+    total = len(lines)
+    fragment = _unreadable_fragment(text, lines, file)
+    if fragment is not None:  # a cut last line that does not parse: leave it to the truncation check
+        lines = lines[:-1]
+    for lineno, raw in enumerate(lines, start=1):
+        if on_progress is not None and lineno % _PROGRESS_EVERY == 0:
+            on_progress(lineno, total)
         code, _, comment = raw.partition(";")
         comment = comment.strip()
         if comment:
             up = comment.upper()
             if up == "LAYER_CHANGE" or up.startswith("LAYER:"):
                 open_layer(lineno, None, None)
+                n_markers += 1
             elif up.startswith("Z:") and cur is not None:
                 cur["z"] = _number(comment[2:], file, lineno) * 1e-3
             elif up.startswith("HEIGHT:") and cur is not None:
@@ -206,6 +263,8 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
                     feat_index[name] = len(features)
                     features.append(name)
                 feature = feat_index[name]
+            if last_ext_line and is_end_line("", comment, None, None):
+                end_block = True
         code = re.sub(r"\([^)]*\)", " ", code)
         code = code.split("*")[0].strip()  # RepRap checksum
         if not code or code == "%":
@@ -213,20 +272,24 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
         if _MACRO.match(code):  # a firmware macro (EXCLUDE_OBJECT_START NAME=...)
             skipped[code.split()[0].upper()] += 1
             continue
-        first = _WORD.match(code)
+        first = first_word(code)
         if first is None:
             raise InputError(f"cannot read {code!r}: a G-code line starts with a command letter", file=file, line=lineno)
         if first.group(1).upper() == "N":  # a line number: look at what follows
             code = code[first.end() :].strip()
             if not code:
                 continue
-            first = _WORD.match(code)
+            first = first_word(code)
             if first is None:
                 raise InputError(f"cannot read {code!r} after the line number", file=file, line=lineno)
         if first.group(1).upper() == "M" and float(first.group(2)) not in (82.0, 83.0):
-            skipped[f"M{float(first.group(2)):g}"] += 1  # M117 text, M104 S..: nothing to do with the path
+            mcode = f"M{float(first.group(2)):g}"
+            skipped[mcode] += 1  # M117 text, M104 S..: nothing to do with the path
+            if last_ext_line and not end_block:
+                s_word = re.search(r"[Ss]\s*([-+]?\d+\.?\d*)", code[first.end() :])
+                end_block = is_end_line(code, "", mcode, float(s_word.group(1)) if s_word else None)
             continue
-        w = _words(code, file, lineno)
+        w = words(code, file, lineno)
         w.pop("N", None)  # line number
         if "G" in w:
             cmd = f"G{w['G']:g}"
@@ -247,6 +310,12 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
                 if ax in w:
                     v = w[ax] * st.scale
                     target[k] = st.pos[k] + v if st.rel_axes else v + st.offset[k]
+                    if abs(target[k]) > MAX_COORD_M:
+                        raise InputError(
+                            f"{ax} reaches {target[k]:.4g} m, beyond any print (|{ax}| <= {MAX_COORD_M:g} m); "
+                            "fix the line (a typo, or a corrupted file?)",
+                            file=file, line=lineno,
+                        )
             de = 0.0
             if "E" in w:
                 e = w["E"] * st.scale
@@ -255,6 +324,20 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
             moved = any(abs(a - b) > 1e-12 for a, b in zip(target, st.pos))
             if de < -1e-12:
                 retractions += 1
+            if target[2] < -checks.z_tolerance_m:
+                raise InputError(
+                    f"this move goes to z = {target[2] * 1e3:.3f} mm, below the floor (z = 0, bed level) by more than "
+                    f"source.z_tolerance_m ({checks.z_tolerance_m * 1e3:g} mm): the nozzle would hit the floor; "
+                    "fix the file (a G91 relative move or a Z offset?)",
+                    file=file, line=lineno,
+                )
+            if first_z is not None and moved and not end_block and target[2] < first_z - checks.z_tolerance_m:
+                raise InputError(
+                    f"this move goes to z = {target[2] * 1e3:.3f} mm, below the first layer (z = {first_z * 1e3:.3f} mm) "
+                    f"by more than source.z_tolerance_m ({checks.z_tolerance_m * 1e3:g} mm): the nozzle would run "
+                    "into the print; fix the file",
+                    file=file, line=lineno,
+                )
             if cmd in ("G2", "G3"):
                 start, end = np.asarray(st.pos), np.asarray(target)
                 if "R" in w:
@@ -263,7 +346,23 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
                     centre = start[:2] + np.array([w.get("I", 0.0), w.get("J", 0.0)]) * st.scale
                 else:
                     raise InputError(f"{cmd} needs I/J or R: {code.strip()!r}", file=file, line=lineno)
-                pts = [tuple(p) for p in _arc_points(start, end, centre, cmd == "G2", arc_tolerance_m).tolist()]
+                r0 = float(np.hypot(*(start[:2] - centre)))
+                r1 = float(np.hypot(*(end[:2] - centre)))
+                if max(r0, r1) > MAX_COORD_M:
+                    raise InputError(f"arc radius {max(r0, r1):.4g} m is beyond any print; fix the line",
+                                     file=file, line=lineno)
+                if r0 < 1e-9:
+                    raise InputError(f"{cmd} starts at its own centre (I and J are 0): no arc; fix the line",
+                                     file=file, line=lineno)
+                if abs(r1 - r0) > checks.arc_radius_tolerance_m:
+                    off_radius += 1
+                    if abs(r1 - r0) > worst_radius[0]:
+                        worst_radius = (abs(r1 - r0), lineno)
+                    if off_radius == 1:
+                        warnings.append((lineno, f"arc radii disagree: {r0 * 1e3:.3f} mm at the start, {r1 * 1e3:.3f} mm "
+                                                 f"at the end (more than source.arc_radius_tolerance_m, "
+                                                 f"{checks.arc_radius_tolerance_m * 1e3:g} mm); drawn as a spiral between them"))
+                pts = [tuple(p) for p in _arc_points(start, end, centre, cmd == "G2", arc_tol).tolist()]
                 arcs += 1
                 moved = True
             else:
@@ -281,9 +380,14 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
                     extr = de > 1e-12
                     if extr:
                         cur["zext"] = target[2]
+                        last_ext_line = lineno
+                        end_block = False
+                        if first_z is None:
+                            first_z = min(p[2] for p in pts)
                     cur["pts"].extend(pts)
                     cur["ext"].extend([extr] * len(pts))
                     cur["feat"].extend([feature] * len(pts))
+                    cur["lines"].extend([lineno] * len(pts))
             st.pos = target
         elif cmd == "G90":
             st.rel_axes, st.rel_e = False, False
@@ -321,8 +425,11 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
             "no move extrudes (no G0-G3 move with a positive E); give a G-code file that prints something",
             file=file,
         )
-    head = "\n".join(text.splitlines()[:40])
-    return GcodeProgram(
+    if off_radius > 1:
+        warnings.append((worst_radius[1], f"{off_radius} arcs in all have radii that disagree, by up to "
+                                          f"{worst_radius[0] * 1e3:.3f} mm (this line)"))
+    head = "\n".join(lines[:40])
+    program = GcodeProgram(
         layers=layers,
         feature_names=features,
         dialect=_dialect(head),
@@ -331,14 +438,85 @@ def parse_gcode(text: str, file: str = "<gcode>", arc_tolerance_m: float = 1e-5)
         retractions=retractions,
         arcs=arcs,
         dropped_layers=dropped,
+        warnings=warnings,
+        arcs_off_radius=off_radius,
+        file=file,
     )
+    if fragment is not None and end_block:
+        raise fragment  # a bad last line after a whole print: the line itself is wrong
+    _check_whole(program, text, text.splitlines(), n_markers, end_block, checks)
+    return program
+
+
+def _unreadable_fragment(text: str, lines: list[str], file: str) -> InputError | None:
+    """The error a last line without a newline raises when read, or None (it reads, or is whole)."""
+    if not lines or text.endswith(("\n", "\r")):
+        return None
+    code = re.sub(r"\([^)]*\)", " ", lines[-1].partition(";")[0]).split("*")[0].strip()
+    if not code or code == "%" or _MACRO.match(code):
+        return None
+    try:
+        if first_word(code) is None:
+            raise InputError(f"cannot read {code!r}: a G-code line starts with a command letter", file=file,
+                             line=len(lines))
+        words(code, file, len(lines))
+    except InputError as exc:
+        return exc
+    return None
+
+
+def _extruded_m(layer: GcodeLayer) -> float:
+    seg = np.linalg.norm(np.diff(layer.points_m, axis=0), axis=1)
+    return float(seg[layer.extruding].sum())
+
+
+def _check_whole(program: GcodeProgram, text: str, lines: list[str], n_markers: int, end_block: bool,
+                 checks: GcodeChecks) -> None:
+    """Refuse (or, with ``truncated="warn"``, trim) a file cut short; warn when no end block."""
+    last = len(lines)
+    while last > 1 and not lines[last - 1].strip():
+        last -= 1
+    layers = program.layers
+    found = n_markers if n_markers else len(layers)
+    cut, note = truncation(
+        ends_with_newline=text.endswith(("\n", "\r")),
+        last_line=last,
+        last_text=lines[last - 1] if lines else "",
+        end_block=end_block,
+        layers_found=found,
+        layers_declared=declared_layers("\n".join(lines[:200])),
+        last_extruded_m=_extruded_m(layers[-1]),
+        below_extruded_m=_extruded_m(layers[-2]) if len(layers) > 1 else None,
+        last_layer_line=layers[-1].first_line,
+    )
+    if note:
+        program.warnings.append((last, note))
+    if cut is None:
+        return
+    if checks.truncated != "warn" or len(layers) < 2:
+        keep = "" if len(layers) < 2 else (
+            f", or set source.truncated: warn to print the {len(layers) - 1} whole layer(s) before line "
+            f"{cut.last_layer_line}"
+        )
+        raise InputError(
+            f"the file looks cut short (truncated): {cut.why}; its last layer starts at line {cut.last_layer_line}. "
+            f"Export or copy it again{keep}",
+            file=program.file, line=cut.line,
+        )
+    program.warnings.append((cut.line, f"the file looks cut short (truncated): {cut.why}; its last layer (from line "
+                                       f"{cut.last_layer_line}) is left out (source.truncated: warn)"))
+    program.layers = layers[:-1]
+    program.truncated_dropped = 1
 
 
 def _number(text: str, file: str, lineno: int) -> float:
     try:
-        return float(text.strip())
+        v = float(text.strip())
     except ValueError:
         raise InputError(f"expected a number, got {text.strip()!r}", file=file, line=lineno) from None
+    if not math.isfinite(v):
+        raise InputError(f"expected a finite number, got {text.strip()!r}", file=file, line=lineno)
+    return v
 
 
 def _centre_from_radius(
@@ -365,13 +543,22 @@ def _centre_from_radius(
     return mid + sign * h * left
 
 
-def read_gcode(path: str | Path, arc_tolerance_m: float = 1e-5) -> GcodeProgram:
+def read_gcode(
+    path: str | Path,
+    arc_tolerance_m: float | None = None,
+    checks: GcodeChecks = GcodeChecks(),
+    on_progress: Callable[[int, int], None] | None = None,
+) -> GcodeProgram:
     """:func:`parse_gcode` on a file."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8", errors="strict")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not a text file (byte {exc.start} is not UTF-8); give a G-code file", file=str(p)) from None
+        data = p.read_bytes()
     except OSError as exc:
         raise InputError(f"cannot read the G-code file: {exc.strerror}", file=str(p)) from None
-    return parse_gcode(text, file=str(p), arc_tolerance_m=arc_tolerance_m)
+    try:
+        text = data.decode("utf-8", errors="strict")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not a text file (byte {exc.start} is not UTF-8); give a G-code file", file=str(p)) from None
+    if "\x00" in text:
+        raise InputError(f"not a text file (byte {text.index(chr(0))} is NUL); give a G-code file", file=str(p))
+    return parse_gcode(text, file=str(p), arc_tolerance_m=arc_tolerance_m, checks=checks, on_progress=on_progress)
