@@ -182,3 +182,66 @@ def test_config_errors_are_caught_at_validation(tmp_path: Path) -> None:
     cfg["speed_mps"] = "3 s"
     with pytest.raises(ValidationError, match="not a unit of m/s"):
         run_stage(STAGE, cfg, {}, tmp_path)
+
+
+# ------------------------------------------------------------------ real files, wrong units
+SLAB = TASKS / "examples" / "slab.stl"
+
+
+def _slab_cfg(unit: str) -> dict:
+    return {"name": "slab", "source": {"kind": "mesh", "file": str(SLAB), "unit": unit, "pattern": {"kind": "area_fill"}}}
+
+
+@pytest.mark.parametrize("unit,likely", [("m", "mm"), ("in", "mm")])
+def test_a_wrong_unit_is_refused_before_slicing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, unit: str,
+                                                likely: str) -> None:
+    import armstone.task.mesh_task as mt
+
+    def no_slicing(*args, **kwargs):  # the refusal must come before any slice is cut
+        raise AssertionError("sliced a part of the wrong size")
+
+    monkeypatch.setattr(mt, "slice_mesh", no_slicing)
+    err = _run_bad(tmp_path, _slab_cfg(unit))
+    assert err.key == "source.unit" and err.file == str(SLAB)
+    assert f"in unit: {unit}, larger than the world" in err.message and f"did you mean unit: {likely} (" in err.message
+
+
+def test_metres_read_as_millimetres(tmp_path: Path) -> None:
+    trimesh = pytest.importorskip("trimesh")
+    metres = tmp_path / "slab_m.stl"
+    trimesh.load(SLAB).apply_scale(1e-3).export(metres)
+    cfg = _slab_cfg("mm")
+    cfg["source"]["file"] = str(metres)
+    err = _run_bad(tmp_path / "run", cfg)
+    assert "in unit: mm, too small to print" in err.message and "did you mean unit: m (1.56 m" in err.message
+
+
+def test_a_wrong_unit_through_the_command_line(tmp_path: Path) -> None:
+    """As a user meets it: exit 2, FILE: key: message naming the unit, no traceback."""
+    import os
+    import subprocess
+    import sys
+
+    task = tmp_path / "slab.yaml"
+    task.write_text(yaml.safe_dump(_slab_cfg("m")))
+    pipe = _pipeline(tmp_path, task)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("ARMSTONE_")}
+    r = subprocess.run([sys.executable, "-m", "armstone", "pipeline", "run", str(pipe), "--store", str(tmp_path / "s"),
+                        "--runs-dir", str(tmp_path / "runs")], env=env, text=True, capture_output=True, timeout=300)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"{SLAB}: source.unit: the part is 1561 m x 834 m x 37 m in unit: m" in r.stderr
+    assert "did you mean unit: mm" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_truncated_gcode_through_the_stage(tmp_path: Path) -> None:
+    whole = (TASKS / "examples" / "rounded_wall.prusaslicer.gcode").read_text()
+    cut = tmp_path / "cut.gcode"
+    cut.write_text(whole[: whole.rindex(";LAYER_CHANGE") + 900])  # mid-line in the second layer
+    cfg = {"name": "cut", "source": {"kind": "gcode", "file": str(cut)}}
+    err = _run_bad(tmp_path / "a", cfg)
+    assert err.file == str(cut) and err.line == whole[: whole.rindex(";LAYER_CHANGE") + 900].count("\n") + 1
+    assert "cut short" in err.message and "source.truncated: warn" in err.message
+    cfg["source"]["truncated"] = "warn"
+    art = run_stage(STAGE, cfg, {}, tmp_path / "b")
+    assert art.metrics["layers"] == 1 and art.metrics["gcode.truncated_layers_dropped"] == 1
+    assert art.metrics["gcode.warnings"] >= 1
