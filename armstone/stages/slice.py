@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import Field
+from pydantic import ConfigDict, Field
 
 from armstone.pipeline.stage import StageConfig, StageContext, StageDef
 from armstone.pipeline.units import Metres, MetresPerSecond
@@ -23,6 +23,8 @@ __all__ = ["STAGE", "SliceConfig", "build_task"]
 
 class SliceConfig(StageConfig):
     """A print task: where its path comes from and how it is printed."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
     name: str = Field("task", description="name of the task (figures, reports)")
     source: Source = Field(description="parametric | mesh | gcode (the `kind:` key)")
@@ -131,10 +133,16 @@ def _build(cfg: SliceConfig, on_progress: Any = None, on_lines: Any = None) -> A
     if src.kind == "parametric":
         from armstone.task.parametric import parametric_task
 
+        from armstone.task.sanity import outline_outside
+
         try:
             shape = _domain_outline(src.outline)
         except ValueError as exc:
             raise InputError(str(exc), key="source.outline") from None
+        half = getattr(src.pattern, "width_m", 0.0) / 2 + cfg.bead_width_m / 2
+        outside = outline_outside(shape.points, half, placement.xyz_m[:2], placement.yaw_rad, _workspace(cfg))
+        if outside:  # before any band is drawn: a mistyped size must not run for minutes
+            raise InputError(outside, key="world_bounds")
         try:
             return parametric_task(
                 cfg.name, shape, _domain_pattern(src.pattern, cfg.bead_width_m), src.layers, process,

@@ -219,6 +219,14 @@ def area_fill_path(
     """
     import shapely
 
+    from armstone.task.layer import ORDER_STRIDE
+
+    estimate = region.area / fill.pitch_m
+    if not estimate < ORDER_STRIDE:
+        raise ValueError(
+            f"filling {region.area:.4g} m2 at a {fill.pitch_m * 1000:.3g} mm pitch takes about {estimate:.4g} m of bead, "
+            f"more than a layer may hold ({ORDER_STRIDE:g} m); widen the pitch (pitch_m) or print a smaller part"
+        )
     angle = fill.angle_rad + (math.pi / 2 if fill.alternate and layer_index % 2 == 1 else 0.0)
     joiner = PathJoiner(region.buffer(-bead_width_m / 2 + 1e-9))
     islands = _polygons(region)

@@ -13,10 +13,16 @@ from typing import Any
 
 import numpy as np
 
+from armstone.errors import InputError
 from armstone.task.checks import PathCrossingError, path_crossings
 from armstone.task.layer import NOZZLE_DOWN_WXYZ, Layer
 from armstone.task.print_task import PrintTask
 from armstone.task.resample import resample_path
+
+
+#: Most samples a layer may have (chosen here: five times a full 1000 m layer at the paper's
+#: 2.5 mm spacing; more is a mistyped spacing_m, and resampling would take all the memory there is).
+MAX_LAYER_SAMPLES = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -117,6 +123,13 @@ def make_layer(
     """
     xyz_m = np.asarray(xyz_m, dtype=float)
     flags = np.asarray(extruding_seg, dtype=bool)
+    length = float(np.linalg.norm(np.diff(xyz_m, axis=0), axis=1).sum())
+    if not length / process.spacing_m <= MAX_LAYER_SAMPLES:
+        raise InputError(
+            f"layer {index} is {length:.4g} m long: at {process.spacing_m * 1000:.3g} mm that is "
+            f"{length / process.spacing_m:.3g} samples (at most {MAX_LAYER_SAMPLES:.0e}); raise spacing_m",
+            key="spacing_m",
+        )
     if crossing_window_m is not None:
         check_crossings(xyz_m[:, :2], flags, crossing_window_m, index)
     feat = np.full(len(flags), -1, dtype=np.int64) if feature_seg is None else np.asarray(feature_seg, np.int64)

@@ -138,7 +138,7 @@ def round_corners(
     pts = outline.points
     closed = outline.closed
     t, lengths, turn = _turns(pts, closed)
-    step = 2.0 * math.acos(max(-1.0, 1.0 - tol_m / radius_m))
+    step = max(2.0 * math.acos(max(-1.0, 1.0 - tol_m / radius_m)), 1e-9)  # a huge radius: any real turn
     vidx = np.arange(len(pts)) if closed else np.arange(1, len(pts) - 1)
     do = np.abs(turn) >= step
     half_tan = np.tan(np.abs(turn) / 2.0)
@@ -181,7 +181,7 @@ def round_corners(
         sgn = 1.0 if turn[k] > 0 else -1.0
         normal_in = sgn * np.array([-t_in[1], t_in[0]])
         centre = a + r * normal_in
-        arc_step = 2.0 * math.acos(max(-1.0, 1.0 - tol_m / r))
+        arc_step = max(2.0 * math.acos(max(-1.0, 1.0 - tol_m / r)), 1e-9)
         n_arc = int(math.ceil(abs(turn[k]) / arc_step))
         ang0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
         ang = ang0 + turn[k] * np.arange(n_arc + 1) / n_arc

@@ -69,7 +69,7 @@ def arc_segments(radius_m: float) -> int:
     if radius_m <= 0:
         return 16
     step = 2.0 * math.acos(max(-1.0, 1.0 - _ARC_TOL_M / radius_m))
-    return int(min(512, math.ceil((math.pi / 2) / (step / 2)) + 1))
+    return int(min(512, math.ceil((math.pi / 2) / max(step / 2, 1e-6)) + 1))
 
 
 def _polygons(geom: Any) -> list[Any]:

@@ -178,8 +178,8 @@ def mesh_task(
             try:
                 xy, flags, frep = area_fill_path(clean, fill, b, k)
             except ValueError as exc:
-                raise InputError(f"{z_desc}: {exc}; check the mesh's unit (source.unit) or print fewer layers "
-                                 "(source.max_layers)", file=file) from None
+                hint = "; check the mesh's unit (source.unit)" if "wider than a bead" in str(exc) else ""
+                raise InputError(f"{z_desc}: {exc}{hint}", file=file, key="source.pattern") from None
             figures["fill.perimeter_loops"] += frep.perimeter_loops
             figures["fill.raster_lines"] += frep.raster_lines
             figures["fill.chains"] += frep.chains
@@ -242,4 +242,7 @@ def _band_layer(
             f"band.trimmed_area_m2), the first in {z_desc} at {_where(rep.where[0], world)}; narrow the band "
             "(source.pattern.width_m) to reach them"
         )
-    return bands_path(bands, pattern, clean, b, k)
+    try:
+        return bands_path(bands, pattern, clean, b, k)
+    except ValueError as exc:  # the pattern cannot be drawn (a pitch far too fine)
+        raise InputError(f"{z_desc}: {exc}", file=file, key="source.pattern") from None

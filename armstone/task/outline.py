@@ -14,6 +14,16 @@ import numpy as np
 
 from armstone.task.resample import arc_length
 
+#: Most samples an outline may have (chosen here: 1 km of outline at the 1 mm step; a longer one is
+#: a mistyped number, and sampling it would take all the memory there is).
+MAX_SAMPLES = 1_000_000
+
+
+def _check_samples(n: float, what: str, length_m: float) -> int:
+    if not math.isfinite(n) or n > MAX_SAMPLES:
+        raise ValueError(f"the {what} is {length_m:.4g} m long, beyond any print (at most {MAX_SAMPLES // 1000} km of outline)")
+    return int(n)
+
 
 @dataclass(frozen=True)
 class Outline:
@@ -77,7 +87,7 @@ def arc(
     if radius_m <= 0 or sweep_rad == 0:
         raise ValueError("an arc needs a positive radius and a non-zero sweep")
     closed = abs(abs(sweep_rad) - 2 * math.pi) < 1e-12
-    n = max(8, int(math.ceil(abs(sweep_rad) * radius_m / max_step_m)))
+    n = max(8, _check_samples(math.ceil(abs(sweep_rad) * radius_m / max_step_m), "arc", abs(sweep_rad) * radius_m))
     ang = start_rad + sweep_rad * np.arange(n + (0 if closed else 1)) / n
     pts = np.asarray(centre_m, dtype=float) + radius_m * np.stack([np.cos(ang), np.sin(ang)], axis=1)
     return Outline(pts, closed)
@@ -94,7 +104,8 @@ def sine(
         raise ValueError("a sine needs a positive length and number of periods")
     k = 2 * math.pi * periods / length_m
     # arc length per unit x is at most sqrt(1 + (A k)^2)
-    n = int(math.ceil(length_m * math.sqrt(1 + (amplitude_m * k) ** 2) / max_step_m))
+    span = length_m * math.sqrt(1 + (amplitude_m * k) ** 2)
+    n = _check_samples(math.ceil(span / max_step_m), "sine", span)
     x = np.linspace(-length_m / 2, length_m / 2, n + 1)
     y = amplitude_m * np.sin(k * (x + length_m / 2) + phase_rad)
     return Outline(np.stack([x, y], axis=1), False)

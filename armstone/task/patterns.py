@@ -16,8 +16,18 @@ import math
 import numpy as np
 
 
+#: Most lines a band's pattern may have (chosen here: a 1000 m layer, the longest a task allows,
+#: at a 1 mm pitch; more is a mistyped pitch, and drawing it would take all the memory there is).
+MAX_LINES = 1_000_000
+
+
 def _count(length_m: float, step_m: float, closed: bool, span_m: float, even: bool) -> tuple[int, float, float]:
     """Number of lines, their spacing along u and the first one's u."""
+    if not length_m / step_m <= MAX_LINES:
+        raise ValueError(
+            f"the pattern would draw {length_m / step_m:.3g} lines along a {length_m:.4g} m band (at most "
+            f"{MAX_LINES:.0e}); raise its pitch_m"
+        )
     if closed:
         if even:  # the nearest even count: an even number of lines returns to the start edge
             n = max(2, 2 * int(round(length_m / (2 * step_m))))

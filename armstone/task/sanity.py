@@ -127,3 +127,20 @@ def check_part_size(extent_units: np.ndarray, unit: str, limits: PartLimits, fil
     else:
         msg += "; no unit makes it fit: scale the mesh, or change world_bounds"
     raise InputError(msg, file=file, key="source.unit")
+
+
+def outline_outside(points_m: np.ndarray, margin_m: float, world_xy_m: tuple[float, float], yaw_rad: float,
+                    ws: Workspace) -> str | None:
+    """Why an outline (task frame, (k, 2)) widened by ``margin_m`` cannot stand in the workspace
+    after the task's placement (``world_xy_m``, ``yaw_rad``), or None. Cheap: run before any band."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    pts = np.asarray(points_m, dtype=float) @ np.array([[c, s], [-s, c]]) + np.asarray(world_xy_m, dtype=float)
+    lo, hi = pts.min(axis=0) - margin_m, pts.max(axis=0) + margin_m
+    low, up = np.asarray(ws.lower_m), np.asarray(ws.upper_m)
+    if np.all(lo >= low) and np.all(hi <= up):
+        return None
+    return (
+        f"the outline spans x {lo[0]:.4g}..{hi[0]:.4g} m, y {lo[1]:.4g}..{hi[1]:.4g} m in the world, outside the "
+        f"world bounds ({low[0]:g}..{up[0]:g}, {low[1]:g}..{up[1]:g}); shrink it, move it (placement.xyz_m) or "
+        "enlarge world_bounds"
+    )
