@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from armstone.errors import InputError
+from armstone.task.mesh_vertices import read_vertices
 from armstone.task.sanity import UNITS, PartLimits, check_part_size
 
 
@@ -52,8 +53,9 @@ def load_mesh(
 ) -> Any:
     """Read a mesh with trimesh, check it, and place it.
 
-    The size check (``limits``) runs on the raw file's bounding box, before the vertices are
-    merged or anything is sliced, so a wrong unit is told at once.
+    The size check (``limits``) runs on the file's own numbers before anything is merged or
+    sliced; for STL and OBJ before trimesh is even imported (:mod:`armstone.task.mesh_vertices`),
+    so a wrong unit is told at once.
 
     Parameters
     ----------
@@ -76,11 +78,15 @@ def load_mesh(
     InputError
         Unreadable, empty, not finite, of the wrong size or (when required) not watertight.
     """
-    import trimesh
-
     p = Path(path)
     if placement.unit not in UNITS:
         raise InputError(f"unknown mesh unit {placement.unit!r}; use one of {', '.join(UNITS)}", file=str(p))
+    yaw = placement.yaw_rad + world_yaw_rad
+    raw = read_vertices(p) if limits is not None else None
+    if raw is not None:  # STL and OBJ: checked before trimesh (and scipy) are even imported
+        _check_size(raw, placement.unit, limits, yaw, str(p))
+    import trimesh
+
     try:
         mesh = trimesh.load(p, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds for a bad file
@@ -90,12 +96,8 @@ def load_mesh(
     v = np.asarray(mesh.vertices, dtype=float)
     if not np.all(np.isfinite(v)):
         raise InputError("the mesh has coordinates that are not finite numbers (nan or inf); repair it", file=str(p))
-    if limits is not None:
-        yaw = placement.yaw_rad + world_yaw_rad
-        c, s = math.cos(yaw), math.sin(yaw)
-        xy = v[:, :2] @ np.array([[c, s], [-s, c]])
-        ext = np.array([np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), np.ptp(v[:, 2])])
-        check_part_size(ext, placement.unit, limits, str(p))
+    if limits is not None and raw is None:
+        _check_size(v, placement.unit, limits, yaw, str(p))
     mesh.process(validate=False)
     if len(mesh.faces) == 0:
         raise InputError("the mesh has no triangle with three distinct corners; give a solid with faces", file=str(p))
@@ -120,6 +122,19 @@ def load_mesh(
         shift[:2] -= (lo[:2] + hi[:2]) / 2
     mesh.apply_translation(shift)
     return mesh
+
+
+def _check_size(vertices: np.ndarray, unit: str, limits: PartLimits, yaw_rad: float, file: str) -> None:
+    """The part's extent, turned by ``yaw_rad``, against the limits (see :func:`check_part_size`)."""
+    v = np.asarray(vertices, dtype=float)
+    if not len(v):
+        return
+    if not np.all(np.isfinite(v)):
+        raise InputError("the mesh has coordinates that are not finite numbers (nan or inf); repair it", file=file)
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    xy = v[:, :2] @ np.array([[c, s], [-s, c]])
+    ext = np.array([np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), np.ptp(v[:, 2])])
+    check_part_size(ext, unit, limits, file)
 
 
 def _rings_at(vertices: np.ndarray, faces_edges: np.ndarray, edges: np.ndarray, z: float) -> list[np.ndarray]:

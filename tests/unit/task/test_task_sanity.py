@@ -50,3 +50,40 @@ def test_too_tall_for_the_reach_and_no_unit_fits() -> None:
 def test_not_finite() -> None:
     with pytest.raises(InputError, match="not finite"):
         check_part_size(np.array([1.0, np.nan, 1.0]), "mm", LIMITS, "nan.stl")
+
+
+@pytest.mark.parametrize("suffix,ascii_stl", [("stl", False), ("stl", True), ("obj", False)])
+def test_vertices_read_without_trimesh_match_trimesh(tmp_path, suffix: str, ascii_stl: bool) -> None:
+    trimesh = pytest.importorskip("trimesh")
+    from armstone.task.mesh_vertices import read_vertices
+
+    mesh = trimesh.creation.annulus(r_min=100, r_max=250, height=30, sections=17).apply_translation([5, -7, 2])
+    path = tmp_path / f"part.{suffix}"
+    if ascii_stl:
+        path.write_text(trimesh.exchange.stl.export_stl_ascii(mesh))
+    else:
+        mesh.export(path)
+    v = read_vertices(path)
+    np.testing.assert_allclose([v.min(axis=0), v.max(axis=0)], mesh.bounds, atol=1e-4)
+    assert read_vertices(tmp_path / "missing.stl") is None
+    (tmp_path / "part.ply").write_bytes(b"ply\n")
+    assert read_vertices(tmp_path / "part.ply") is None  # left to trimesh
+
+
+def test_a_wrong_unit_is_refused_before_trimesh_is_imported() -> None:
+    """The check must not wait for trimesh and scipy to load (seconds on a busy machine)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    slab = Path(__file__).resolve().parents[3] / "tasks" / "examples" / "slab.stl"
+    code = (
+        "import sys\n"
+        "from armstone.errors import InputError\n"
+        "from armstone.stages.slice import SliceConfig, build_task\n"
+        f"cfg = SliceConfig.model_validate({{'name': 's', 'source': {{'kind': 'mesh', 'file': {str(slab)!r}, "
+        "'unit': 'm', 'pattern': {'kind': 'area_fill'}}})\n"
+        "try:\n    build_task(cfg)\nexcept InputError as e:\n    print(e.key, 'trimesh' in sys.modules, 'scipy' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], text=True, capture_output=True, timeout=120)
+    assert out.stdout.split() == ["source.unit", "False", "False"], out.stdout + out.stderr
