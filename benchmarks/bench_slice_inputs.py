@@ -88,7 +88,7 @@ def main() -> None:
         return "accepted"
 
     wall, cpu, _ = _median(refuse, args.repeats)
-    print(f"wrong unit in-process (the check itself): wall {wall * 1e3:.0f} ms, cpu {cpu * 1e3:.0f} ms")
+    print(f"wrong unit in-process (the check itself): wall {wall * 1e3:.2f} ms, cpu {cpu * 1e3:.2f} ms")
 
     for kind in ("cross_hatch", "area_fill"):
         cfg = SliceConfig.model_validate({"name": "s", "source": {"kind": "mesh", "file": str(SLAB), "unit": "mm",

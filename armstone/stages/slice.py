@@ -147,6 +147,7 @@ def _build(cfg: SliceConfig, on_progress: Any = None, on_lines: Any = None) -> A
             return parametric_task(
                 cfg.name, shape, _domain_pattern(src.pattern, cfg.bead_width_m), src.layers, process,
                 placement, reverse_odd_layers=src.reverse_odd_layers, crossing_window_m=window,
+                on_progress=on_progress,
             )
         except PathCrossingError:
             raise

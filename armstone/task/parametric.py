@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -149,8 +150,9 @@ def parametric_task(
     placement: Placement = Placement(),
     reverse_odd_layers: bool = False,
     crossing_window_m: float | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> PrintTask:
-    """Stack ``n_layers`` layers of a band following ``outline``.
+    """Stack ``n_layers`` layers of a band following ``outline`` (or of an area fill inside it).
 
     Layer ``k`` (0-based) is a bead from ``z = k h`` to ``(k + 1) h`` printed by a nozzle path at
     ``(k + 1) h + lift``, ``h`` the layer height.
@@ -169,6 +171,8 @@ def parametric_task(
     crossing_window_m : float, optional
         Refuse a path that crosses itself (:class:`armstone.task.checks.PathCrossingError`);
         stretches closer than this along the path are neighbours.
+    on_progress : callable, optional
+        ``on_progress(done, total)`` after each layer.
     """
     if n_layers < 1:
         raise ValueError("a task needs at least one layer")
@@ -202,6 +206,8 @@ def parametric_task(
         z_top = (k + 1) * h
         xyz = np.column_stack([xy, np.full(len(xy), z_top + process.lift_m)])
         layers.append(make_layer(k, xyz, flags, process, placement, z_top_m=z_top, height_m=h))
+        if on_progress is not None:
+            on_progress(k + 1, n_layers)
     return assemble_task(name, layers, process, meta, layer_height_m=h)
 
 
