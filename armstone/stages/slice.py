@@ -132,7 +132,6 @@ def _build(cfg: SliceConfig, on_progress: Any = None, on_lines: Any = None) -> A
     src = cfg.source
     if src.kind == "parametric":
         from armstone.task.parametric import parametric_task
-
         from armstone.task.sanity import outline_outside
 
         try:

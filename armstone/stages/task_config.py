@@ -223,7 +223,8 @@ class GcodeSource(_Model):
     arc_tolerance_m: Metres = Field(1e-5, gt=0, description="chord error allowed when G2/G3 arcs become lines, metres (chosen here: 0.01 mm)")
     arc_radius_tolerance_m: Metres = Field(
         5e-5, gt=0, description="an arc whose start and end radii differ by more than this is warned about and drawn as "
-        "a spiral between them, metres (chosen here: 0.05 mm, 25 times the rounding of slicers' 3-decimal mm coordinates)"
+        "a spiral between them, metres (chosen here: 0.05 mm, 25 times the 0.002 mm by which rounding start, end and "
+        "centre to slicers' 3 decimals of a millimetre can make them disagree)"
     )
     z_tolerance_m: Metres = Field(
         1e-4, ge=0, description="a move below the floor (z = 0) or, once printing has started, below the first layer by "
