@@ -1,7 +1,8 @@
 """The ``armstone`` command: parse arguments, call the engine, map exceptions to exit codes.
 
-Exit codes: 0 ok, 1 a stage failed (or status found stale stages), 2 usage or config error,
-3 metric regression, 130 interrupted.
+Exit codes: 0 ok, 1 a stage failed (or status found stale stages, or verify found damage),
+2 usage, config or store error (not a directory, no permission, a full disk), 3 metric
+regression, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -162,13 +163,20 @@ def stages_cmd(name: Annotated[Optional[str], typer.Argument(help="one stage")] 
 
 @artifacts_app.command("ls")
 def artifacts_ls(json_out: JsonOpt = False, store: StoreOpt = None) -> None:
-    """Every artifact in the store."""
+    """Every artifact in the store (not verified: `artifacts verify` re-hashes them)."""
     from armstone.cli_views import artifacts_table
+    from armstone.pipeline.errors import StoreError
 
     s = _store(store)
-    rows = [s.manifest(k) | {"size_bytes": s.size_bytes(k)} for k in s.keys()]
+    rows = []
+    for k in s.keys():
+        try:
+            man = s.manifest(k)
+        except (StoreError, ValueError):
+            man = {"key": k, "stage": "? (unreadable manifest)"}
+        rows.append({"name": "", "pipeline": "", "ended": "", "duration_s": 0.0, **man, "size_bytes": s.size_bytes(k)})
     if json_out:
-        typer.echo(json.dumps([{k: r[k] for k in ("key", "stage", "name", "pipeline", "ended", "duration_s", "size_bytes")}
+        typer.echo(json.dumps([{k: r.get(k) for k in ("key", "stage", "name", "pipeline", "ended", "duration_s", "size_bytes")}
                                for r in rows], indent=2))
     else:
         artifacts_table(rows)
@@ -176,12 +184,42 @@ def artifacts_ls(json_out: JsonOpt = False, store: StoreOpt = None) -> None:
 
 @artifacts_app.command("show")
 def artifacts_show(key: Annotated[str, typer.Argument(help="a key or a unique prefix")], store: StoreOpt = None) -> None:
-    """An artifact's manifest (verified first)."""
+    """An artifact's manifest, after re-hashing its files; exit 1 if it is damaged."""
     s = _store(store)
-    art = s.lookup(s.resolve_prefix(key))
-    if art is None:
-        _fail(1, f"artifact {key} failed verification and was removed")
-    typer.echo(json.dumps(art.manifest, indent=2))
+    full = s.resolve_prefix(key)
+    problems = s.check(full)
+    if problems:
+        _fail(1, f"artifact {full[:12]} is damaged: {problems[0]}\n"
+                 "`armstone artifacts verify` lists every damaged file; the next run that needs it recomputes it")
+    typer.echo(json.dumps(s.manifest(full), indent=2))
+
+
+@artifacts_app.command("verify")
+def artifacts_verify(
+    keys: Annotated[Optional[list[str]], typer.Argument(help="keys or unique prefixes")] = None,
+    every: Annotated[bool, typer.Option("--all", help="every artifact and checkpoint in the store")] = False,
+    json_out: JsonOpt = False,
+    store: StoreOpt = None,
+) -> None:
+    """Re-hash every file of the named artifacts (or --all) and list each damaged file; exit 1 on damage.
+
+    Nothing is changed: the next run that needs a damaged artifact recomputes it.
+    """
+    if not keys and not every:
+        raise InputError("name one or more artifact keys, or --all", file="armstone artifacts verify")
+    s = _store(store)
+    wanted = s.keys() if every else [s.resolve_prefix(k) for k in keys or []]
+    results = [(k, s.stage_of(k), s.check(k, every=True)) for k in wanted]
+    units = s.check_units() if every else []
+    if json_out:
+        typer.echo(json.dumps({"artifacts": [{"key": k, "stage": st, "damaged": p} for k, st, p in results],
+                               "checkpoints": [{"unit": u, "damaged": [p]} for u, p in units]}, indent=2))
+    else:
+        from armstone.cli_views import verify_lines
+
+        verify_lines(results, units, s.root)
+    if any(p for _, _, p in results) or units:
+        raise _Exit(1)
 
 
 @artifacts_app.command("gc")
@@ -190,12 +228,20 @@ def artifacts_gc(
     everything: Annotated[bool, typer.Option("--all", help="remove every artifact, recorded or not")] = False,
     store: StoreOpt = None,
 ) -> None:
-    """Remove artifacts no pipeline's latest run uses, dead staging folders and stale checkpoints."""
+    """Remove artifacts no pipeline's latest run uses, dead staging folders and stale checkpoints.
+
+    Nothing whose lock is held (a stage running now) or that belongs to a live process is removed.
+    """
     s = _store(store)
-    gone = s.gc(set() if everything else s.recorded_keys(), dry_run=dry_run)
-    for g in gone:
-        typer.echo(("would remove " if dry_run else "removed ") + g)
-    typer.echo(f"{len(gone)} item(s)")
+    items = s.gc(set() if everything else s.recorded_keys(), dry_run=dry_run)
+    for it in items:
+        if it.removed:
+            typer.echo(("would remove " if dry_run else "removed ") + it.path)
+        else:
+            typer.echo(f"kept {it.path} ({it.why})")
+    n = sum(it.removed for it in items)
+    kept = len(items) - n
+    typer.echo(f"{n} item(s)" + (f"; {kept} kept because in use" if kept else ""))
 
 
 @metrics_app.command("show")
@@ -304,7 +350,7 @@ _register_sweep()
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: returns the exit code (and ``sys.exit``s with it when run as a script)."""
-    from armstone.pipeline.errors import ConfigError, MetricRegression, StageFailed
+    from armstone.pipeline.errors import ConfigError, MetricRegression, StageFailed, StoreError
 
     code = 0
     args = list(sys.argv[1:] if argv is None else argv)
@@ -332,6 +378,9 @@ def main(argv: list[str] | None = None) -> int:
     except MetricRegression as e:
         typer.echo(str(e), err=True)
         code = 3
+    except StoreError as e:
+        typer.echo(f"error: {e}", err=True)
+        code = 2
     except ArmstoneError as e:
         typer.echo(f"error: {e}", err=True)
         code = 1
@@ -340,6 +389,11 @@ def main(argv: list[str] | None = None) -> int:
         code = 130
     except typer.Exit as e:
         code = e.exit_code
+    except OSError as e:  # the file system refused something outside the store's own checks
+        from armstone.pipeline.fsutil import describe_os_error
+
+        typer.echo(f"error: {describe_os_error(e, 'armstone ' + ' '.join(args[:2]))}", err=True)
+        code = 2
     except Exception as e:  # click usage errors (an unknown option, a missing argument)
         usage, abort = _click_errors()
         if isinstance(e, usage):

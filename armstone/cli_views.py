@@ -9,7 +9,7 @@ from rich.console import Console
 from rich.table import Table
 
 _console = Console(highlight=False, soft_wrap=True)
-_STATUS_STYLE = {"cached": "green", "stale": "yellow", "missing": "red"}
+_STATUS_STYLE = {"cached": "green", "stale": "yellow", "missing": "red", "damaged": "bold red"}
 _VERDICT_STYLE = {"ok": "green", "better": "cyan", "regressed": "bold red", "missing": "bold red"}
 
 
@@ -75,6 +75,22 @@ def artifacts_table(rows: list[dict[str, Any]]) -> None:
         t.add_row(r["key"][:12], r["stage"], r.get("name", ""), r.get("pipeline", ""), r.get("ended", "")[:19],
                   f"{r.get('duration_s', 0):.2f}", _size(r["size_bytes"]))
     _console.print(t)
+
+
+def verify_lines(results: list[tuple[str, str, list[str]]], units: list[tuple[str, str]], root: Path) -> None:
+    """``ok`` or ``DAMAGED`` per artifact with every damaged file, then damaged checkpoints."""
+    for key, stage, problems in results:
+        if not problems:
+            _console.print(f"ok       {key[:12]} {stage}", markup=False)
+            continue
+        _console.print(f"DAMAGED  {key[:12]} {stage} in {root / 'artifacts' / key}", style="bold red", markup=False)
+        for problem in problems:
+            _console.print(f"    {problem}", markup=False)
+    for where, problem in units:
+        _console.print(f"DAMAGED  checkpoint {where}: {problem}", style="bold red", markup=False)
+    bad = sum(1 for _, _, p in results if p) + len(units)
+    _console.print(f"{len(results)} artifact(s) verified, {bad} damaged" if bad else
+                   f"{len(results)} artifact(s) verified, all intact", markup=False)
 
 
 def _size(n: float) -> str:

@@ -1,6 +1,13 @@
 """Handles a stage gets: read an input artifact, write the output, checkpoint units of work.
 
 Stages name files inside their artifact (``"layer0/trace.npz"``); the engine owns every path.
+Reading a file of an :class:`Artifact` re-hashes it first (once per handle), so a stage never
+computes on bytes that differ from the ones that were written.
+
+Wall-clock figures live apart from results: a file whose name, or one of whose folders, starts
+with ``timings`` (``timings.json``, ``layer0/timings.npz``, ``timings/solve.png``) is a timing
+sidecar (:func:`is_timing_file`); every other file of an artifact is the same, byte for byte, for
+the same key. A checkpoint unit keeps its wall-clock figures in ``Unit.commit(timings=...)``.
 """
 
 from __future__ import annotations
@@ -14,8 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from armstone.pipeline.errors import StoreError
-from armstone.pipeline.fsutil import fsync_tree, sha256_file, write_json_atomic
+from armstone.pipeline.errors import DamagedArtifact, StoreError
+from armstone.pipeline.fsutil import check_file, file_record, fsync_tree, write_json_atomic
+
+
+def is_timing_file(name: str) -> bool:
+    """Whether artifact file ``name`` is a wall-clock sidecar rather than a result."""
+    return any(part.startswith("timings") for part in PurePosixPath(name).parts)
 
 
 def _check_name(name: str) -> str:
@@ -134,9 +146,36 @@ class Artifact(_Reader):
         self.config: dict[str, Any] = manifest["config"]
         self.inputs: dict[str, Any] = manifest["inputs"]
         self.metrics: dict[str, float] = manifest.get("metrics", {})
+        self._checked: set[str] = set()
 
     def files(self) -> list[str]:
         return sorted(self.manifest["files"])
+
+    def path(self, name: str) -> Path:
+        """Path of file (or folder) ``name``, re-hashed against the manifest on first use.
+
+        Raises
+        ------
+        FileNotFoundError
+            If the artifact has no such file.
+        DamagedArtifact
+            If the file (or a file under the folder) is not the one that was written.
+        """
+        p = _Reader.path(self, name)
+        if name not in self._checked:
+            files = self.manifest["files"]
+            names = [name] if p.is_file() else [f for f in files if f.startswith(name.rstrip("/") + "/")]
+            if p.is_file() and name not in files:
+                raise DamagedArtifact(self.key, f"{name} is not in the manifest")
+            for f in names:
+                if f in self._checked:
+                    continue
+                problem = check_file(self.dir / f, files[f], shown=f)
+                if problem is not None:
+                    raise DamagedArtifact(self.key, problem)
+                self._checked.add(f)
+            self._checked.add(name)
+        return p
 
     def __repr__(self) -> str:
         return f"Artifact({self.stage}:{self.key[:12]})"
@@ -156,16 +195,23 @@ class Unit(_Reader, _Writer):
     """One checkpointed unit of a long stage (a layer). Write, then :meth:`commit`.
 
     A committed unit survives a crash; a resumed stage sees ``done`` and reads it back. Its files
-    become ``<unit>/<file>`` in the final artifact.
+    become ``<unit>/<file>`` in the final artifact. ``unreadable`` says why a ``unit.json`` that
+    exists cannot be read (the unit then counts as damaged).
     """
 
     def __init__(self, root: Path, name: str) -> None:
         self.name = name
         self.final = root / name
         self.done = (self.final / "unit.json").exists()
+        self.unreadable: str | None = None
         if self.done:
             self.dir = self.final
-            self.meta: dict[str, Any] = json.loads((self.final / "unit.json").read_text())
+            try:
+                self.meta: dict[str, Any] = json.loads((self.final / "unit.json").read_text())
+                if not isinstance(self.meta, dict) or not isinstance(self.meta.get("files"), dict):
+                    raise ValueError("not a unit record")
+            except (OSError, ValueError) as exc:
+                self.meta, self.unreadable = {}, f"{self.final / 'unit.json'} is unreadable ({exc})"
         else:
             self.dir = root / f".{name}.tmp-{os.getpid()}"
             if self.dir.exists():
@@ -181,17 +227,28 @@ class Unit(_Reader, _Writer):
             return _Reader.path(self, name)
         return _Writer.path(self, name)
 
-    def commit(self, metrics: Mapping[str, float] | None = None, **meta: Any) -> None:
-        """Make the unit durable: checksums, fsync, rename into place."""
+    @property
+    def timings(self) -> dict[str, float]:
+        """The wall-clock figures committed with the unit (kept when a later run reuses it)."""
+        return dict(self.meta.get("timings", {}))
+
+    def commit(self, metrics: Mapping[str, float] | None = None, timings: Mapping[str, float] | None = None,
+               **meta: Any) -> None:
+        """Make the unit durable: checksums, fsync, rename into place.
+
+        ``metrics`` are results (the same for the same inputs); ``timings`` are wall-clock
+        figures, kept with the checkpoint only (its ``unit.json`` is not part of the artifact).
+        """
         if self.done:
             raise StoreError(f"unit {self.name!r} is already committed")
         self.dir.mkdir(parents=True, exist_ok=True)
         files = {
-            str(p.relative_to(self.dir).as_posix()): {"size": p.stat().st_size, "sha256": sha256_file(p)}
+            str(p.relative_to(self.dir).as_posix()): file_record(p)
             for p in sorted(self.dir.rglob("*"))
             if p.is_file()
         }
-        body = {"unit": self.name, "files": files, "metrics": dict(metrics or {}), **_to_jsonable(meta)}
+        body = {"unit": self.name, "files": files, "metrics": dict(metrics or {}),
+                "timings": {str(k): float(v) for k, v in (timings or {}).items()}, **_to_jsonable(meta)}
         write_json_atomic(self.dir / "unit.json", body)
         fsync_tree(self.dir)
         os.replace(self.dir, self.final)
@@ -199,13 +256,14 @@ class Unit(_Reader, _Writer):
         self.dir, self.done, self.meta = self.final, True, body
 
 
-def _verify_unit(unit: Unit) -> str | None:
+def verify_unit(unit: Unit) -> str | None:
+    """Why a committed unit's files are not the ones it recorded, or None."""
+    if unit.unreadable:
+        return unit.unreadable
     for name, meta in unit.meta.get("files", {}).items():
-        p = unit.final / name
-        if not p.is_file():
-            return f"{p} is missing"
-        if p.stat().st_size != meta["size"] or sha256_file(p) != meta["sha256"]:
-            return f"{p} fails its checksum"
+        problem = check_file(unit.final / name, meta)
+        if problem is not None:
+            return problem
     return None
 
 
@@ -228,13 +286,19 @@ class Units:
         if name not in self._handed:
             unit = Unit(self.root, name)
             if unit.done:
-                problem = _verify_unit(unit)
+                problem = verify_unit(unit)
                 if problem is not None:
                     self.warn(f"checkpoint {name!r} is damaged ({problem}); recomputing it")
                     shutil.rmtree(unit.final, ignore_errors=True)
                     unit = Unit(self.root, name)
             self._handed[name] = unit
         return self._handed[name]
+
+    def abandon(self) -> None:
+        """Remove the half-written units handed out by this object (the stage failed)."""
+        for unit in self._handed.values():
+            if not unit.done:
+                shutil.rmtree(unit.dir, ignore_errors=True)
 
     def committed(self) -> Iterator[Unit]:
         """Every unit committed so far (this run or an earlier, interrupted one)."""

@@ -20,7 +20,23 @@ class ConfigError(ArmstoneError):
 
 
 class StoreError(ArmstoneError):
-    """The artifact store is unusable or was asked for something it does not hold."""
+    """The artifact store is unusable (not a directory, no permission, a full disk), or was asked
+    for something it does not hold (exit code 2)."""
+
+
+class DamagedArtifact(StoreError):
+    """A file of an artifact is not the one that was written (found when a stage read it).
+
+    The runner removes the artifact and, when its stage is part of the run, recomputes it.
+    """
+
+    def __init__(self, key: str, problem: str) -> None:
+        self.key = key
+        self.problem = problem
+        super().__init__(f"artifact {key[:12]} is damaged: {problem}")
+
+    def __reduce__(self):
+        return (DamagedArtifact, (self.key, self.problem))
 
 
 class StageFailed(ArmstoneError):

@@ -116,7 +116,7 @@ class Reporter:
     # ---- log file -------------------------------------------------------------------
     def log_to(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        h = logging.FileHandler(path)
+        h = _LogFile(path)
         h.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         self.logger.addHandler(h)
         self._file_handler = h
@@ -179,6 +179,20 @@ class Reporter:
                 yield
         finally:
             self.rich = None
+
+
+class _LogFile(logging.FileHandler):
+    """The run's log file; if it cannot be written (a full disk), it stops quietly: the console
+    still shows everything, and the error that matters is reported by whatever wrote the store."""
+
+    broken = False
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if not self.broken:
+            super().emit(record)
+
+    def handleError(self, record: logging.LogRecord) -> None:  # noqa: N802 - logging's name
+        self.broken = True
 
 
 class _ConsoleHandler(logging.Handler):

@@ -1,8 +1,12 @@
 """Run a pipeline: keys in dependency order, a cache decision with its reason per stage, resume.
 
 Keys come from configs and upstream keys only, so every decision is known before anything runs
-(``--dry-run`` and ``pipeline status`` print them). A stage runs under its key's lock; a second
-run that wants the same key waits, then reuses what the first one made.
+(``--dry-run`` and ``pipeline status`` print them). An artifact counts as cached only after all
+its files were re-hashed; a damaged one is reported as damaged and recomputed. A stage runs under
+its key's lock; a second run that wants the same key waits, then reuses what the first one made.
+
+A stage that finds an input damaged while reading it fails with :class:`DamagedArtifact`; the run
+then recomputes that input (when its stage is part of the run) and runs the stage again.
 """
 
 from __future__ import annotations
@@ -17,8 +21,9 @@ from typing import Any
 
 from armstone.errors import InputError
 from armstone.pipeline.artifact import Artifact
-from armstone.pipeline.errors import ConfigError, StageFailed
+from armstone.pipeline.errors import ConfigError, DamagedArtifact, StageFailed, StoreError
 from armstone.pipeline.executor import LocalExecutor
+from armstone.pipeline.fsutil import NO_SPACE, NO_WRITE, describe_os_error
 from armstone.pipeline.keys import key_material, stage_key
 from armstone.pipeline.progress import Progress, Reporter
 from armstone.pipeline.reasons import stale_reasons
@@ -35,7 +40,7 @@ class Decision:
     stage: str
     kind: str
     key: str
-    status: str  # cached | stale | missing
+    status: str  # cached | stale | missing | damaged
     reason: str
     action: str = "run"  # run | cached
 
@@ -91,17 +96,27 @@ class Runner:
         self.reporter = reporter
         self.executor = executor or LocalExecutor()
         self.diagnostics_root = store.root / "diagnostics" if store is not None else Path("diagnostics")
+        self._verified: set[str] = set()
 
     # ---- decisions ---------------------------------------------------------------------------
-    def decide(self, p: Pipeline, force: Iterable[str] = ()) -> list[Decision]:
-        """Cache status of every stage: cached, stale (with why) or missing."""
+    def decide(self, p: Pipeline, force: Iterable[str] = (), only: Iterable[str] | None = None) -> list[Decision]:
+        """Cache status of every stage (of ``only``, if given): cached, stale (with why), missing,
+        or damaged (naming the first file that fails its checksum). Re-hashes cached artifacts."""
         force = set(force)
+        wanted = None if only is None else set(only)
         keys, materials = pipeline_keys(p)
         out: list[Decision] = []
         for st in p.stages.values():
+            if wanted is not None and st.name not in wanted:
+                continue
             key = keys[st.name]
             if self.store.has(key):
-                status, reason = "cached", "in the store"
+                problems = self.store.check(key)
+                if problems:
+                    status, reason = "damaged", problems[0]
+                else:
+                    status, reason = "cached", "in the store"
+                    self._verified.add(key)
             else:
                 status, reason = stale_reasons(self.store.record_get(p.name, st.name), materials[st.name], key)
             d = Decision(st.name, st.kind, key, status, reason, "cached" if status == "cached" else "run")
@@ -133,7 +148,7 @@ class Runner:
                 raise ConfigError([InputError(f"--force: no stage {name!r} in the pipeline", file=str(p.path))])
         selected = self.select(p, until, only)
         keys, materials = pipeline_keys(p)
-        decisions = [d for d in self.decide(p, force) if d.stage in selected]
+        decisions = self.decide(p, force, only=selected)
         result = RunResult(p.name, decisions)
         if dry_run:
             for d in decisions:
@@ -146,26 +161,53 @@ class Runner:
         self.reporter.info(f"pipeline {p.name}: {len(selected)} stage(s); run folder {folder.dir}")
         artifacts: dict[str, Artifact] = {}
         failed: str | None = None
+        current = "interrupted"
         try:
             with self.reporter.live():
                 for d in decisions:
+                    current = d.stage
                     st = p.stages[d.stage]
-                    inputs = self._inputs(p, st, keys, artifacts)
-                    art = self._stage(p, st, d, materials[st.name], inputs)
+                    art = self._stage_recovering(p, st, d, keys, materials, artifacts, set(selected))
                     artifacts[st.name] = art
                     result.metrics[st.name] = dict(art.metrics)
                     self.store.record_put(p.name, st.name, {**materials[st.name], "key": d.key, "time": _iso(time.time())})
         except BaseException as exc:
-            failed = getattr(exc, "stage", None) or "interrupted"
+            failed = getattr(exc, "stage", None) or ("interrupted" if isinstance(exc, KeyboardInterrupt) else current)
             raise
         finally:
             result.artifacts = artifacts
-            folder.finish(result.metrics, [d.as_dict() for d in decisions], failed)
+            try:
+                folder.finish(result.metrics, [d.as_dict() for d in decisions], failed)
+            except StoreError as exc:
+                if failed is None:
+                    raise
+                self.reporter.warn(str(exc))  # the failure that stopped the run is the one to report
             self.reporter.close_log()
             if hasattr(self.executor, "close"):
                 self.executor.close()
         self.reporter.info(f"done: metrics in {folder.dir / 'metrics.json'}")
         return result
+
+    def _stage_recovering(self, p: Pipeline, st: ResolvedStage, d: Decision, keys: dict[str, str],
+                          materials: dict[str, dict[str, Any]], artifacts: dict[str, Artifact],
+                          selected: set[str]) -> Artifact:
+        """Run ``st``; if it finds an input damaged, recompute that input (if it is part of the run)
+        and run ``st`` again. Each input is recomputed at most once."""
+        redone: set[str] = set()
+        while True:
+            try:
+                return self._stage(p, st, d, materials[st.name], self._inputs(p, st, keys, artifacts))
+            except DamagedArtifact as exc:
+                up = next((n for n, a in artifacts.items() if a.key == exc.key), None)
+                if up is None or up in redone or up not in selected:
+                    hint = (f"; run without --only/--until to recompute stage {up!r}" if up is not None
+                            and up not in selected else "; run again to recompute it")
+                    raise DamagedArtifact(exc.key, exc.problem + f" (an input of stage {st.name!r}){hint}") from exc
+                redone.add(up)
+                self.reporter.warn(f"{st.name}: its input {up} is damaged ({exc.problem}); recomputing {up}")
+                artifacts.pop(up)
+                ud = Decision(up, p.stages[up].kind, exc.key, "damaged", exc.problem, "run")
+                artifacts[up] = self._stage(p, p.stages[up], ud, materials[up], self._inputs(p, p.stages[up], keys, artifacts))
 
     def run_stage(self, p: Pipeline, name: str) -> Artifact:
         """Run (or reuse) one stage whose inputs are already in the store, with no run folder.
@@ -174,7 +216,7 @@ class Runner:
         """
         keys, materials = pipeline_keys(p)
         st = p.stages[name]
-        (d,) = [x for x in self.decide(p) if x.stage == name]
+        (d,) = self.decide(p, only=[name])
         return self._stage(p, st, d, materials[name], self._inputs(p, st, keys, {}))
 
     def _inputs(self, p: Pipeline, st: ResolvedStage, keys: dict[str, str],
@@ -196,17 +238,25 @@ class Runner:
                inputs: dict[str, Artifact | list[Artifact]]) -> Artifact:
         short = d.key[:12]
         if d.action == "cached":
-            art = self.store.lookup(d.key)
+            art = self.store.open(d.key) if d.key in self._verified and self.store.has(d.key) else self.store.lookup(d.key)
             if art is not None:
                 self.reporter.info(f"  cached  {st.name} ({st.kind}) {short}")
                 return art
             d.reason = "its artifact failed verification"
+        if d.status == "damaged" and d.reason != "forced":
+            d.reason = f"its artifact is damaged ({d.reason})"
+        if self.store.read_only:
+            raise StoreError(f"stage {st.name!r} has to run ({d.reason}), but the artifact store {self.store.root} "
+                             "is read-only; use a writable store with --store or ARMSTONE_STORE")
         self.reporter.info(f"  run     {st.name} ({st.kind}) {short}: {d.reason}")
 
         def waiting(holder: str) -> None:
             self.reporter.info(f"          {st.name}: another run ({holder}) is making {short}; waiting for it")
 
         with self.store.lock(d.key, on_wait=waiting):
+            left = self.store.clean_staging(d.key)
+            if left:
+                self.reporter.info(f"          {st.name}: removed {len(left)} staging folder(s) a failed write left")
             if d.reason != "forced":
                 art = self.store.lookup(d.key)
                 if art is not None:
@@ -232,11 +282,16 @@ class Runner:
         t0 = time.time()
         try:
             metrics = _scalar_metrics(st.name, st.stage.run(ctx))
-        except (InputError, ConfigError, StageFailed, KeyboardInterrupt):
-            staging.abort()
-            raise
         except BaseException as exc:
             staging.abort()
+            units.abandon()
+            if isinstance(exc, DamagedArtifact):
+                self.store.discard(exc.key)
+                raise
+            if isinstance(exc, InputError | ConfigError | StageFailed | StoreError | KeyboardInterrupt):
+                raise
+            if _storage_problem(exc, self.store.root):
+                raise StoreError(describe_os_error(exc, f"stage {st.name!r} wrote its files")) from exc
             raise StageFailed(st.name, exc) from exc
         t1 = time.time()
         art = self.store.commit(staging, units, {
@@ -247,6 +302,21 @@ class Runner:
         })
         self.reporter.info(f"          {st.name} done in {t1 - t0:.2f} s")
         return art
+
+
+def _storage_problem(exc: BaseException, store_root: Path) -> bool:
+    """A full disk anywhere, or a refused write inside the store: not the stage's fault."""
+    if not isinstance(exc, OSError):
+        return False
+    if exc.errno in NO_SPACE:
+        return True
+    if exc.errno not in NO_WRITE or not exc.filename:
+        return False
+    try:
+        Path(str(exc.filename)).resolve().relative_to(store_root.resolve())
+    except ValueError:
+        return False
+    return True
 
 
 def _decision_line(d: Decision) -> str:

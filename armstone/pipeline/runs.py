@@ -10,7 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from armstone.errors import InputError
-from armstone.pipeline.fsutil import write_json_atomic
+from armstone.pipeline.errors import StoreError
+from armstone.pipeline.fsutil import describe_os_error, write_json_atomic
 
 
 def default_runs_dir(cwd: Path | None = None) -> Path:
@@ -32,16 +33,22 @@ class RunFolder:
         base = Path(runs_dir) if runs_dir else default_runs_dir()
         stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S-%f")
         d = base / pipeline.name / stamp
-        d.mkdir(parents=True, exist_ok=False)
-        (d / "pipeline.yaml").write_text(dump_resolved(pipeline, keys))
-        write_json_atomic(d / "status.json", {"pipeline": pipeline.name, "state": "running", "keys": keys})
+        try:
+            d.mkdir(parents=True, exist_ok=False)
+            (d / "pipeline.yaml").write_text(dump_resolved(pipeline, keys))
+            write_json_atomic(d / "status.json", {"pipeline": pipeline.name, "state": "running", "keys": keys})
+        except OSError as exc:
+            raise StoreError(describe_os_error(exc, f"making the run folder {d} (--runs-dir or ARMSTONE_RUNS moves it)")) from exc
         return cls(d)
 
     def finish(self, metrics: dict[str, dict[str, float]], decisions: list[dict[str, str]], failed: str | None) -> None:
-        write_json_atomic(self.dir / "metrics.json", metrics)
-        status = json.loads((self.dir / "status.json").read_text())
-        status.update({"state": "failed" if failed else "done", "failed_stage": failed, "decisions": decisions})
-        write_json_atomic(self.dir / "status.json", status)
+        try:
+            write_json_atomic(self.dir / "metrics.json", metrics)
+            status = json.loads((self.dir / "status.json").read_text())
+            status.update({"state": "failed" if failed else "done", "failed_stage": failed, "decisions": decisions})
+            write_json_atomic(self.dir / "status.json", status)
+        except OSError as exc:
+            raise StoreError(describe_os_error(exc, f"writing the run record {self.dir}")) from exc
 
     def metrics(self) -> dict[str, dict[str, float]]:
         return json.loads((self.dir / "metrics.json").read_text())

@@ -6,12 +6,20 @@ Layout under the store root (``.armstone/`` by default)::
     units/<key>/<unit>/                           checkpoints of a stage still running or killed
     tmp/<key>.<pid>.<n>/                          staging of an artifact being written
     locks/<key>.lock                              one flock per key: one writer at a time
-    stamps/<key>.json                             (size, mtime, inode) of verified files
     pipelines/<pipeline>/<stage>.json             what each pipeline stage last resolved to
     trash/                                        corrupt or replaced artifacts on their way out
 
 An artifact appears by one ``rename`` of a fully written, fsynced staging directory; anything
-else in the store is never trusted as an artifact.
+else in the store is never trusted as an artifact. Every use of an artifact re-hashes its files
+(no size/mtime shortcut): the whole artifact when the cache decides it is usable, and each file
+again when a stage reads it (:class:`~armstone.pipeline.artifact.Artifact`).
+
+Staging (``tmp/<key>.*``, ``units/<key>/.<unit>.tmp-*``) is only ever written under the key's
+lock, so whoever holds the lock may remove what an earlier, failed writer left behind, and
+``gc`` leaves alone anything whose lock is held.
+
+A store that cannot be written (a read-only mount, no permission) still serves everything that
+only reads; what would write says so with a :class:`StoreError`.
 """
 
 from __future__ import annotations
@@ -22,7 +30,6 @@ import itertools
 import json
 import os
 import shutil
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,9 +38,19 @@ from typing import Any
 from armstone import __version__
 from armstone.pipeline.artifact import Artifact, ArtifactWriter, Units
 from armstone.pipeline.errors import StoreError
-from armstone.pipeline.fsutil import fsync_tree, sha256_file, write_json_atomic
+from armstone.pipeline.fsutil import (
+    NO_WRITE,
+    check_file,
+    describe_os_error,
+    file_record,
+    fsync_tree,
+    write_json_atomic,
+)
 
-MANIFEST_SCHEMA = 1
+#: 2: xxh3-128 file hashes, checkpoint units folded in without their unit.json. 1 is still read.
+MANIFEST_SCHEMA = 2
+_READABLE_SCHEMAS = (1, 2)
+_SUBDIRS = ("artifacts", "units", "tmp", "locks", "pipelines", "trash")
 _counter = itertools.count()
 
 
@@ -44,13 +61,38 @@ def default_store_root(cwd: Path | None = None) -> Path:
 
 
 def _pid_alive(pid: int) -> bool:
+    if pid <= 0:
+        return False
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    return True
+    try:  # a zombie is dead: it holds nothing any more
+        return Path(f"/proc/{pid}/stat").read_text().split(") ", 1)[1][:1] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _pid_of(name: str) -> int:
+    """The pid in ``<key>.<pid>.<n>`` or ``.<unit>.tmp-<pid>``; -1 if none."""
+    if ".tmp-" in name:
+        tail = name.rsplit(".tmp-", 1)[1]
+        return int(tail) if tail.isdigit() else -1
+    parts = name.split(".")
+    return int(parts[1]) if len(parts) > 2 and parts[1].isdigit() else -1
+
+
+@contextlib.contextmanager
+def _os_errors(doing: str) -> Iterator[None]:
+    """Turn an OSError into a :class:`StoreError` that says what was being done and what to do."""
+    try:
+        yield
+    except StoreError:
+        raise
+    except OSError as exc:
+        raise StoreError(describe_os_error(exc, doing)) from exc
 
 
 @dataclass
@@ -65,14 +107,59 @@ class Staging:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
+@dataclass(frozen=True)
+class GcItem:
+    """One thing ``gc`` looked at: ``removed`` (or would be, in a dry run) or ``kept``, and why kept."""
+
+    path: str
+    removed: bool
+    why: str = ""
+
+
 class Store:
-    """Artifacts by key, with atomic commits, verification and per-key locks."""
+    """Artifacts by key, with atomic commits, verification and per-key locks.
+
+    Raises
+    ------
+    StoreError
+        If ``root`` is not a directory, or cannot be created or read.
+    """
 
     def __init__(self, root: Path, warn: Callable[[str], None] | None = None) -> None:
         self.root = Path(root)
         self.warn = warn or (lambda msg: None)
-        for sub in ("artifacts", "units", "tmp", "locks", "stamps", "pipelines", "trash"):
-            (self.root / sub).mkdir(parents=True, exist_ok=True)
+        self.read_only = False
+        self._open()
+
+    def _open(self) -> None:
+        root = self.root
+        if root.exists() and not root.is_dir():
+            raise StoreError(f"the artifact store {root} is not a directory: point --store or ARMSTONE_STORE "
+                             "at a directory, or at a path that does not exist yet")
+        try:
+            for sub in _SUBDIRS:
+                (root / sub).mkdir(parents=True, exist_ok=True)
+            probe = root / "tmp" / f".probe-{os.getpid()}"
+            os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
+            probe.unlink()
+        except OSError as exc:
+            if exc.errno in NO_WRITE and root.is_dir() and os.access(root, os.R_OK | os.X_OK):
+                self.read_only = True
+                self.warn(f"the artifact store {root} is read-only ({exc.strerror}): cached artifacts are used, "
+                          "nothing is recorded, and a stage that has to run stops")
+                return
+            raise StoreError(describe_os_error(exc, f"opening the artifact store {root}")) from exc
+
+    def _writable(self, doing: str) -> None:
+        if self.read_only:
+            raise StoreError(f"the artifact store {self.root} is read-only, so it cannot {doing}; use a writable "
+                             "store with --store or ARMSTONE_STORE")
+
+    def _entries(self, sub: str) -> list[Path]:
+        try:
+            return sorted((self.root / sub).iterdir())
+        except FileNotFoundError:
+            return []
 
     # ---- reading -------------------------------------------------------------------------
     def artifact_dir(self, key: str) -> Path:
@@ -83,77 +170,108 @@ class Store:
         return (self.artifact_dir(key) / "manifest.json").is_file()
 
     def manifest(self, key: str) -> dict[str, Any]:
-        return json.loads((self.artifact_dir(key) / "manifest.json").read_text())
+        with _os_errors(f"reading the manifest of artifact {key[:12]}"):
+            return json.loads((self.artifact_dir(key) / "manifest.json").read_text())
+
+    def check(self, key: str, every: bool = False) -> list[str]:
+        """What is wrong with artifact ``key`` (empty: nothing). Re-hashes every file.
+
+        Each problem names a file relative to the artifact's folder (:meth:`artifact_dir`). Stops
+        at the first problem unless ``every``. A file that the manifest does not list is a problem
+        too: nothing unrecorded is trusted.
+        """
+        d = self.artifact_dir(key)
+        try:
+            man = json.loads((d / "manifest.json").read_text())
+        except (OSError, json.JSONDecodeError):
+            return ["manifest.json is missing or unreadable"]
+        if not isinstance(man, dict) or man.get("key") != key or man.get("schema") not in _READABLE_SCHEMAS:
+            return ["manifest.json does not describe this key"]
+        problems: list[str] = []
+        files = man.get("files", {})
+        for name, record in sorted(files.items()):
+            problem = check_file(d / name, record, shown=name)
+            if problem is not None:
+                problems.append(problem)
+                if not every:
+                    return problems
+        for p in sorted(d.rglob("*")):
+            rel = p.relative_to(d).as_posix()
+            if p.is_file() and rel != "manifest.json" and rel not in files:
+                problems.append(f"{rel} is not in the manifest")
+                if not every:
+                    return problems
+        return problems
+
+    def check_units(self) -> list[tuple[str, str]]:
+        """``(units/<key>/<unit>, problem)`` for every committed checkpoint whose files are damaged."""
+        from armstone.pipeline.artifact import Unit, verify_unit
+
+        out = []
+        for kdir in self._entries("units"):
+            if not kdir.is_dir():
+                continue
+            for udir in sorted(kdir.iterdir()):
+                if udir.is_dir() and not udir.name.startswith(".") and (udir / "unit.json").exists():
+                    problem = verify_unit(Unit(kdir, udir.name))
+                    if problem is not None:
+                        out.append((udir.relative_to(self.root).as_posix(), problem))
+        return out
+
+    def stage_of(self, key: str) -> str:
+        """The stage that made ``key``, or ``"?"`` if its manifest cannot be read."""
+        try:
+            return str(self.manifest(key).get("stage", "?"))
+        except (StoreError, ValueError, AttributeError):
+            return "?"
+
+    def open(self, key: str) -> Artifact:
+        """The artifact for ``key`` without verifying it now (its files are still checked when read)."""
+        return Artifact(self.artifact_dir(key), self.manifest(key))
 
     def lookup(self, key: str) -> Artifact | None:
-        """The verified artifact for ``key``; a corrupt one is moved out, warned about, and None."""
+        """The verified artifact for ``key``; a damaged one is moved out, warned about, and None."""
         d = self.artifact_dir(key)
         if not d.is_dir():
             return None
-        problem = self._verify(key)
-        if problem is not None:
-            self.warn(f"artifact {key[:12]} is damaged ({problem}); it will be recomputed")
-            self._discard(d)
+        problems = self.check(key)
+        if problems:
+            self.warn(f"artifact {key[:12]} is damaged ({problems[0]}); it will be recomputed")
+            self.discard(key)
             return None
         return Artifact(d, self.manifest(key))
 
-    def _verify(self, key: str) -> str | None:
-        d = self.artifact_dir(key)
-        try:
-            man = self.manifest(key)
-        except (OSError, json.JSONDecodeError):
-            return f"{d / 'manifest.json'} is missing or unreadable"
-        if man.get("key") != key or man.get("schema") != MANIFEST_SCHEMA:
-            return f"{d / 'manifest.json'} does not describe this key"
-        stamps = self._stamps(key)
-        fresh: dict[str, list[int]] = {}
-        for name, meta in man["files"].items():
-            p = d / name
-            try:
-                st = p.stat()
-            except FileNotFoundError:
-                return f"{p} is missing"
-            sig = [st.st_size, st.st_mtime_ns, st.st_ino]
-            if st.st_size != meta["size"]:
-                return f"{p} has {st.st_size} bytes, the manifest says {meta['size']}"
-            if stamps.get(name) != sig:
-                if sha256_file(p) != meta["sha256"]:
-                    return f"{p} fails its sha256 checksum"
-            fresh[name] = sig
-        if fresh != stamps:
-            write_json_atomic(self.root / "stamps" / f"{key}.json", fresh)
-        return None
-
-    def _stamps(self, key: str) -> dict[str, list[int]]:
-        try:
-            return json.loads((self.root / "stamps" / f"{key}.json").read_text())
-        except (OSError, json.JSONDecodeError):
-            return {}
+    def discard(self, key: str) -> None:
+        """Move a (damaged or replaced) artifact out of the way; a read-only store keeps it, warning."""
+        if self.read_only:
+            self.warn(f"artifact {key[:12]} stays in place: the store is read-only")
+            return
+        self._discard(self.artifact_dir(key))
 
     def _discard(self, d: Path) -> None:
         dest = self.root / "trash" / f"{d.name}.{os.getpid()}.{next(_counter)}"
         with contextlib.suppress(FileNotFoundError):
             os.rename(d, dest)
             shutil.rmtree(dest, ignore_errors=True)
-        with contextlib.suppress(FileNotFoundError):
-            (self.root / "stamps" / f"{d.name}.json").unlink()
 
     def keys(self) -> list[str]:
-        return sorted(p.name for p in (self.root / "artifacts").iterdir() if (p / "manifest.json").is_file())
+        return [p.name for p in self._entries("artifacts") if (p / "manifest.json").is_file()]
 
     def resolve_prefix(self, prefix: str) -> str:
         """The one key starting with ``prefix``."""
         hits = [k for k in self.keys() if k.startswith(prefix)]
         if len(hits) != 1:
-            raise StoreError(f"{'no' if not hits else len(hits)} artifacts match {prefix!r}")
+            raise StoreError(f"{'no' if not hits else len(hits)} artifacts in {self.root} match {prefix!r}")
         return hits[0]
 
     # ---- writing -------------------------------------------------------------------------
     @contextlib.contextmanager
     def lock(self, key: str, on_wait: Callable[[str], None] | None = None) -> Iterator[None]:
         """Hold the key's lock; if another process holds it, say so through ``on_wait`` and wait."""
+        self._writable(f"lock {key[:12]}")
         path = self.root / "locks" / f"{key}.lock"
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        with _os_errors(f"taking the lock {path}"):
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -162,8 +280,9 @@ class Store:
                 if on_wait:
                     on_wait(holder)
                 fcntl.flock(fd, fcntl.LOCK_EX)
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"pid {os.getpid()}".encode(), 0)
+            with contextlib.suppress(OSError):  # who holds it is a courtesy: a full disk must not stop the run
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, f"pid {os.getpid()}".encode(), 0)
             yield
         finally:
             with contextlib.suppress(OSError):
@@ -171,54 +290,124 @@ class Store:
             fcntl.flock(fd, fcntl.LOCK_UN)
             os.close(fd)
 
+    @contextlib.contextmanager
+    def try_lock(self, key: str) -> Iterator[str | None]:
+        """Take the key's lock if free, yielding None; if another process holds it, yield who does."""
+        path = self.root / "locks" / f"{key}.lock"
+        with _os_errors(f"taking the lock {path}"):
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                yield os.pread(fd, 64, 0).decode(errors="replace").strip() or "another process"
+                return
+            try:
+                yield None
+            finally:
+                fcntl.flock(fd, fcntl.LOCK_UN)
+        finally:
+            os.close(fd)
+
+    def clean_staging(self, key: str) -> list[str]:
+        """Remove what failed writers of ``key`` left (staging dirs, half-written units), after
+        putting back the finished units a writer killed mid-commit had folded in.
+
+        Call it holding the key's lock: every writer of ``key`` holds it, so nothing removed here
+        is in use. Returns the store-relative paths removed.
+        """
+        units = self.root / "units" / key
+        for hold in [p for p in self._entries("tmp") if p.name.startswith(f"{key}.") and p.name.endswith(".units")]:
+            back = self._units_back(hold.with_name(hold.name.removesuffix(".units")), hold, units)
+            if back:
+                self.warn(f"put back checkpoint(s) {', '.join(back)} of {key[:12]} that a killed commit had taken")
+        gone = [p for p in self._entries("tmp") if p.name.startswith(f"{key}.")]
+        if units.is_dir():
+            gone += [p for p in sorted(units.iterdir()) if p.name.startswith(".") and ".tmp-" in p.name]
+        for p in gone:
+            shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+        return [p.relative_to(self.root).as_posix() for p in gone]
+
     def units(self, key: str) -> Units:
         """Checkpoint units of the stage run that will produce ``key``."""
-        return Units(self.root / "units" / key, warn=self.warn)
+        self._writable(f"checkpoint {key[:12]}")
+        with _os_errors(f"making the checkpoint folder of {key[:12]}"):
+            return Units(self.root / "units" / key, warn=self.warn)
 
     def clear_units(self, key: str) -> None:
         shutil.rmtree(self.root / "units" / key, ignore_errors=True)
 
     def begin(self, key: str) -> Staging:
+        self._writable(f"write {key[:12]}")
         d = self.root / "tmp" / f"{key}.{os.getpid()}.{next(_counter)}"
-        d.mkdir(parents=True)
+        with _os_errors(f"making the staging folder {d}"):
+            d.mkdir(parents=True)
         return Staging(key, d, ArtifactWriter(d))
 
     def commit(self, staging: Staging, units: Units | None, fields: dict[str, Any]) -> Artifact:
-        """Fold committed units in, checksum, write the manifest, fsync, rename into place."""
+        """Fold committed units in, checksum, write the manifest, fsync, rename into place.
+
+        A unit's files become ``<unit>/...`` of the artifact; its ``unit.json`` (the checkpoint's
+        own record, with its wall-clock timings) waits in ``tmp/<staging>.units/`` until the
+        artifact is in place. On failure (a full disk) the staging folder is removed and the
+        units are renamed back (no byte needs writing), so a later run resumes from them; if
+        the process dies instead, :meth:`clean_staging` puts them back.
+        """
         d = staging.dir
+        hold = d.with_name(d.name + ".units")
+        try:
+            with _os_errors(f"writing artifact {staging.key[:12]} into {d}"):
+                if units is not None:
+                    hold.mkdir()
+                    for unit in list(units.committed()):
+                        target = d / unit.name
+                        if target.exists():
+                            raise StoreError(f"the stage wrote {unit.name!r} and also committed a unit of that name")
+                        os.rename(unit.dir, target)
+                        os.rename(target / "unit.json", hold / f"{unit.name}.json")
+                files = {
+                    p.relative_to(d).as_posix(): file_record(p)
+                    for p in sorted(d.rglob("*"))
+                    if p.is_file()
+                }
+                manifest = {
+                    "schema": MANIFEST_SCHEMA,
+                    "key": staging.key,
+                    "armstone_version": __version__,
+                    **fields,
+                    "files": files,
+                }
+                write_json_atomic(d / "manifest.json", manifest)
+                fsync_tree(d)
+                final = self.artifact_dir(staging.key)
+                if final.exists():
+                    self._discard(final)
+                os.rename(d, final)
+                fsync_tree(final.parent, files=False)
+        except BaseException:
+            if units is not None:
+                self._units_back(d, hold, units.root)
+            staging.abort()
+            raise
         if units is not None:
-            for unit in list(units.committed()):
-                target = d / unit.name
-                if target.exists():
-                    raise StoreError(f"the stage wrote {unit.name!r} and also committed a unit of that name")
-                os.rename(unit.dir, target)
-        files = {
-            p.relative_to(d).as_posix(): {"size": p.stat().st_size, "sha256": sha256_file(p)}
-            for p in sorted(d.rglob("*"))
-            if p.is_file()
-        }
-        manifest = {
-            "schema": MANIFEST_SCHEMA,
-            "key": staging.key,
-            "armstone_version": __version__,
-            **fields,
-            "files": files,
-        }
-        write_json_atomic(d / "manifest.json", manifest)
-        fsync_tree(d)
-        final = self.artifact_dir(staging.key)
-        if final.exists():
-            self._discard(final)
-        os.rename(d, final)
-        fsync_tree(final.parent, files=False)
-        if units is not None:
+            shutil.rmtree(hold, ignore_errors=True)
             shutil.rmtree(units.root, ignore_errors=True)
-        stamps = {}
-        for name in files:
-            st = (final / name).stat()
-            stamps[name] = [st.st_size, st.st_mtime_ns, st.st_ino]
-        write_json_atomic(self.root / "stamps" / f"{staging.key}.json", stamps)
         return Artifact(final, manifest)
+
+    @staticmethod
+    def _units_back(staging_dir: Path, hold: Path, units_root: Path) -> list[str]:
+        """Rename the units folded into a staging dir that never became final back into place."""
+        back = []
+        for record in sorted(hold.glob("*.json")) if hold.is_dir() else []:
+            name = record.stem
+            with contextlib.suppress(OSError):
+                if (staging_dir / name).is_dir() and not (units_root / name).exists():
+                    units_root.mkdir(parents=True, exist_ok=True)
+                    os.rename(staging_dir / name, units_root / name)
+                    os.rename(record, units_root / name / "unit.json")
+                    back.append(name)
+        shutil.rmtree(hold, ignore_errors=True)
+        return back
 
     # ---- pipeline records ----------------------------------------------------------------
     def record_get(self, pipeline: str, stage: str) -> dict[str, Any] | None:
@@ -228,48 +417,82 @@ class Store:
             return None
 
     def record_put(self, pipeline: str, stage: str, record: dict[str, Any]) -> None:
-        write_json_atomic(self.root / "pipelines" / pipeline / f"{stage}.json", record)
+        """Remember what a pipeline's stage resolved to (skipped in a read-only store)."""
+        if self.read_only:
+            return
+        with _os_errors(f"recording stage {stage!r} of pipeline {pipeline!r}"):
+            write_json_atomic(self.root / "pipelines" / pipeline / f"{stage}.json", record)
 
     def recorded_keys(self) -> set[str]:
         out: set[str] = set()
         for p in (self.root / "pipelines").glob("*/*.json"):
-            with contextlib.suppress(OSError, json.JSONDecodeError, KeyError):
+            with contextlib.suppress(OSError, json.JSONDecodeError, KeyError, TypeError):
                 out.add(json.loads(p.read_text())["key"])
         return out
 
     # ---- garbage collection ----------------------------------------------------------------
-    def gc(self, keep: set[str], dry_run: bool = False, stale_tmp_s: float = 24 * 3600.0) -> list[str]:
-        """Remove artifacts and checkpoints whose keys are not in ``keep``, and dead staging dirs.
+    def gc(self, keep: set[str], dry_run: bool = False) -> list[GcItem]:
+        """Remove artifacts and checkpoints whose keys are not in ``keep``, dead staging, the trash.
 
-        A staging dir is dead when the process that made it is gone, or when it is older than
-        ``stale_tmp_s`` (its pid may have been reused).
-
-        Returns what was (or, with ``dry_run``, would be) removed, as store-relative paths.
+        Nothing whose key's lock is held (a stage writing it, its checkpoints, its staging) and
+        nothing named for a live process is touched: those come back as kept, with the reason.
         """
-        gone: list[str] = []
-        now = time.time()
+        self._writable("be cleaned")
+        items: list[GcItem] = []
+
+        def remove(p: Path) -> None:
+            if not dry_run:
+                if p.parent.name == "artifacts":
+                    self._discard(p)
+                else:
+                    shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+
+        def under_lock(key: str, paths: list[Path], check_pid: bool) -> None:
+            if not paths:
+                return
+            with self.try_lock(key) as holder:
+                for p in paths:
+                    rel = p.relative_to(self.root).as_posix()
+                    pid = _pid_of(p.name) if check_pid else -1
+                    if holder is not None:
+                        items.append(GcItem(rel, False, f"in use: {holder} holds its lock"))
+                    elif pid > 0 and _pid_alive(pid):
+                        items.append(GcItem(rel, False, f"in use: process {pid} is alive"))
+                    else:
+                        remove(p)
+                        items.append(GcItem(rel, True))
+
+        by_key: dict[str, list[tuple[Path, bool]]] = {}
         for sub in ("artifacts", "units"):
-            for p in sorted((self.root / sub).iterdir()):
+            for p in self._entries(sub):
                 if p.name not in keep:
-                    gone.append(f"{sub}/{p.name}")
-                    if not dry_run:
-                        self._discard(p) if sub == "artifacts" else shutil.rmtree(p, ignore_errors=True)
-        for p in sorted((self.root / "tmp").iterdir()):
-            parts = p.name.split(".")
-            pid = int(parts[1]) if len(parts) > 2 and parts[1].isdigit() else -1
-            if not _pid_alive(pid) or now - p.stat().st_mtime > stale_tmp_s:
-                gone.append(f"tmp/{p.name}")
+                    by_key.setdefault(p.name, []).append((p, False))
+        for p in self._entries("tmp"):
+            key = p.name.split(".", 1)[0]
+            if _pid_of(p.name) < 0 or not key:  # not a staging folder (a probe file of a store open)
+                pid = int(p.name.rsplit("-", 1)[-1]) if p.name.rsplit("-", 1)[-1].isdigit() else -1
+                if not (pid > 0 and _pid_alive(pid)):
+                    remove(p)
+                    items.append(GcItem(p.relative_to(self.root).as_posix(), True))
+                continue
+            by_key.setdefault(key, []).append((p, True))
+        for key in sorted(by_key):
+            entries = by_key[key]
+            under_lock(key, [p for p, _ in entries if p.parent.name != "tmp"], check_pid=False)
+            under_lock(key, [p for p, is_tmp in entries if is_tmp], check_pid=True)
+        for p in self._entries("trash"):
+            rel = p.relative_to(self.root).as_posix()
+            pid = _pid_of(p.name)
+            if pid > 0 and _pid_alive(pid):
+                items.append(GcItem(rel, False, f"in use: process {pid} is removing it"))
+            else:
                 if not dry_run:
                     shutil.rmtree(p, ignore_errors=True)
-        for p in sorted((self.root / "trash").iterdir()):
-            gone.append(f"trash/{p.name}")
-            if not dry_run:
-                shutil.rmtree(p, ignore_errors=True)
-        if not dry_run:
-            for p in (self.root / "stamps").glob("*.json"):
-                if not self.artifact_dir(p.stem).exists():
-                    p.unlink(missing_ok=True)
-        return gone
+                items.append(GcItem(rel, True))
+        if not dry_run:  # the size/mtime stamps of earlier versions are not used any more
+            shutil.rmtree(self.root / "stamps", ignore_errors=True)
+        return items
 
     def size_bytes(self, key: str) -> int:
         return sum(p.stat().st_size for p in self.artifact_dir(key).rglob("*") if p.is_file())
+

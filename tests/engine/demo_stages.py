@@ -25,37 +25,47 @@ class SourceConfig(StageConfig):
     units: int = Field(3, ge=1, description="units of work")
     seed: int = Field(0, description="seed of the generator")
     offset_m: Metres = Field(0.0, description="added to every number")
-    unit_delay_s: Seconds = Field(0.0, ge=0, description="sleep per unit, so tests can kill mid-stage")
+    unit_delay_s: Seconds = Field(0.0, ge=0, description="sleep per unit (its file written, not committed), so tests can kill mid-stage")
+    map_delay_s: Seconds = Field(0.0, ge=0, description="sleep in each ctx.map item, so tests can kill while pool workers are busy")
+    blob_bytes: int = Field(0, ge=0, description="a file of this many bytes in each unit after the first, so tests can fill a disk")
     data_file: InputFile | None = Field(None, description="a file whose bytes are summed in")
     die_once: str = Field("", description="marker path: the first run that finds it absent SIGKILLs itself mid-stage")
 
 
-def _square(x: float) -> float:
+def _square(item: tuple[float, float]) -> float:
+    x, delay_s = item
+    time.sleep(delay_s)
     return x * x
 
 
 def source_run(ctx: StageContext[SourceConfig]) -> dict[str, float]:
     cfg = ctx.config
-    xs = []
+    xs, walls = [], []
     with ctx.progress.task("units", total=cfg.units, unit="unit") as bar:
         for i in range(cfg.units):
             unit = ctx.units[f"u{i}"]
             if not unit.done:
                 rng = np.random.default_rng([cfg.seed, i])
                 x = rng.normal(size=cfg.n) + cfg.offset_m
-                time.sleep(cfg.unit_delay_s)
                 unit.save_npz("x.npz", x=x)
-                unit.commit(metrics={"mean": float(x.mean())})
+                if cfg.blob_bytes and i > 0:
+                    unit.save_bytes("blob.bin", bytes(cfg.blob_bytes))
+                t0 = time.perf_counter()
+                time.sleep(cfg.unit_delay_s)
+                unit.commit(metrics={"mean": float(x.mean())}, timings={"wall_s": time.perf_counter() - t0})
                 if cfg.die_once and i == 0 and not Path(cfg.die_once).exists():
                     Path(cfg.die_once).write_text("died")
                     os.kill(os.getpid(), signal.SIGKILL)
             xs.append(unit.load_npz("x.npz")["x"])
+            walls.append(unit.timings.get("wall_s", float("nan")))
             bar.advance()
     allx = np.concatenate(xs)
     extra = float(sum(Path(cfg.data_file).read_bytes())) if cfg.data_file else 0.0
-    squares = list(ctx.map(_square, [float(v) for v in allx[:4]]))
+    squares = list(ctx.map(_square, [(float(v), cfg.map_delay_s) for v in allx[:4]]))
     ctx.out.save_json("summary.json", {"sum": float(allx.sum()), "extra": extra, "squares": squares})
-    return {"total": float(allx.sum()) + extra, "count": float(allx.size)}
+    ctx.out.save_json("timings.json", {"unit_wall_s": walls})
+    return {"total": float(allx.sum()) + extra, "count": float(allx.size),
+            **{f"u{i}.wall_s": w for i, w in enumerate(walls)}}
 
 
 SOURCE = StageDef("demo_source", "1", SourceConfig, source_run, doc="Demo: seeded numbers in checkpointed units.")

@@ -23,11 +23,14 @@ stages:
 
 
 def _artifact_bytes(store: Path) -> dict[str, dict[str, bytes]]:
-    """Every artifact's data files (not the manifest: it records times) by key."""
+    """Every artifact's data files by key (not the manifest, not the timing sidecars: they hold times)."""
+    from armstone.pipeline.artifact import is_timing_file
+
     out = {}
     for d in sorted((store / "artifacts").iterdir()):
-        out[d.name] = {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*"))
-                       if p.is_file() and p.name != "manifest.json"}
+        out[d.name] = {rel: p.read_bytes() for p in sorted(d.rglob("*"))
+                       if p.is_file() and (rel := p.relative_to(d).as_posix()) != "manifest.json"
+                       and not is_timing_file(rel)}
     return out
 
 
@@ -57,6 +60,12 @@ def test_sigkill_mid_stage_then_resume_gives_the_same_keys_and_bytes(tmp_path: P
     assert "resuming source:" in resumed.stdout
     assert _artifact_bytes(proj / ".armstone") == _artifact_bytes(ref / ".armstone")
     assert not list((proj / ".armstone" / "units").iterdir())
+    # the reused units' wall-clock figures survive into the resumed run's metrics and the sidecar
+    metrics = json.loads(sorted((proj / "runs" / "demo").iterdir())[-1].joinpath("metrics.json").read_text())
+    walls = [metrics["source"][f"u{i}.wall_s"] for i in range(6)]
+    assert all(0.3 < w < 30 for w in walls), walls
+    (art,) = [d for d in (proj / ".armstone" / "artifacts").iterdir() if (d / "timings.json").exists()]
+    assert json.loads((art / "timings.json").read_text())["unit_wall_s"] == walls
 
 
 def test_corrupted_artifact_is_recomputed_with_a_warning(tmp_path: Path) -> None:
@@ -68,7 +77,7 @@ def test_corrupted_artifact_is_recomputed_with_a_warning(tmp_path: Path) -> None
     victim.write_text(victim.read_text().replace("1", "7", 1))
     again = cli(["pipeline", "run", "demo"], proj)
     assert again.returncode == 0
-    assert "summary.json fails its sha256 checksum" in again.stdout
+    assert "summary.json fails its xxh3_128 checksum" in again.stdout
     assert "run     source" in again.stdout and "cached  total" in again.stdout
     assert _artifact_bytes(store) == before
 
