@@ -1,12 +1,25 @@
-"""Where a stage's parallel work runs: in-process, or a local process pool."""
+"""Where a stage's parallel work runs: in-process, or a local process pool.
+
+Pool workers die with the process that made them, even when it is killed with SIGKILL and has
+no chance to shut its pool down: each worker asks the kernel for SIGKILL when its parent dies
+(Linux ``PR_SET_PDEATHSIG``) and, on every platform, watches its parent's pid.
+"""
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
+
+_PR_SET_PDEATHSIG = 1
+#: How often a worker checks that its parent is alive, s (the fallback to the kernel's signal).
+PARENT_POLL_S = 0.5
 
 
 def default_workers() -> int:
@@ -20,11 +33,45 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def die_with_parent(parent_pid: int) -> None:
+    """Pool initializer: end this worker as soon as ``parent_pid`` is gone.
+
+    On Linux the kernel sends SIGKILL when the parent dies. A daemon thread also polls the parent
+    pid (other platforms; and a parent that died before the signal was armed).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl: the watch below still works
+            pass
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL_S)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="armstone-parent-watch", daemon=True).start()
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """A spawned process pool whose workers die with this process."""
+    ctx = multiprocessing.get_context("spawn")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=die_with_parent,
+                               initargs=(os.getpid(),))
+
+
 class LocalExecutor:
     """``map(fn, items)`` over a pool of ``workers`` processes (spawned: no inherited threads).
 
     One item, or one worker, runs in-process. Results keep the order of the items and come as
-    they finish (all items are submitted at once), so a caller can count progress.
+    they finish (all items are submitted at once), so a caller can count progress. The workers
+    die with this process (:func:`die_with_parent`).
     """
 
     def __init__(self, workers: int | None = None) -> None:
@@ -36,8 +83,7 @@ class LocalExecutor:
         if self.workers <= 1 or len(items) <= 1:
             return map(fn, items)
         if self._pool is None:
-            ctx = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+            self._pool = worker_pool(self.workers)
         return self._pool.map(fn, items)
 
     def close(self) -> None:
