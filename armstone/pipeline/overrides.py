@@ -65,17 +65,21 @@ def apply_overrides(merged: Located, overrides: list[Override], stage_name: str,
 
 def _set(merged: Located, path: tuple[str, ...], value: Any, loc: Loc) -> None:
     obj = merged.data
-    for i, comp in enumerate(path[:-1]):
+    real: list[Any] = []  # the key path as the data spells it (list indices are ints)
+    for comp in path[:-1]:
         key: Any = int(comp) if isinstance(obj, list) and comp.isdigit() else comp
+        real.append(key)
         if isinstance(obj, list):
             obj = obj[key]
             continue
         if not isinstance(obj.get(key), dict | list):
             obj[key] = {}
-            merged.locs[tuple(path[: i + 1])] = loc
+            merged.locs[tuple(real)] = loc
         obj = obj[key]
     last: Any = int(path[-1]) if isinstance(obj, list) and path[-1].isdigit() else path[-1]
+    real.append(last)
     obj[last] = value
-    for p in [p for p in merged.locs if p[: len(path)] == path]:
+    target = tuple(real)
+    for p in [p for p in merged.locs if p[: len(target)] == target]:
         del merged.locs[p]
-    merged.locs[tuple(path)] = loc
+    merged.locs[target] = loc

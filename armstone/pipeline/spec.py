@@ -37,7 +37,7 @@ from armstone.pipeline.fsutil import sha256_file
 from armstone.pipeline.overrides import Override, apply_overrides
 from armstone.pipeline.schema import schema_has, suggest
 from armstone.pipeline.stage import StageConfig, StageDef
-from armstone.pipeline.validation import validation_problems
+from armstone.pipeline.validation import nonfinite_problems, validation_problems
 from armstone.pipeline.yamlsrc import Loc, Located, load_located, merge_into
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
@@ -211,6 +211,10 @@ class _Resolver:
             model = stage.config.model_validate(merged.data)
         except ValidationError as exc:
             self.problems.extend(validation_problems(exc, merged, stage.config, prefix=name))
+            return None
+        nonfinite = nonfinite_problems(model, merged, prefix=name)
+        if nonfinite:
+            self.problems.extend(nonfinite)
             return None
         config_json, files = self._files(name, model, merged)
         if config_json is None:

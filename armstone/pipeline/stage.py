@@ -35,9 +35,10 @@ if TYPE_CHECKING:
 
 
 class StageConfig(BaseModel):
-    """Base of every stage config: unknown keys are errors, values are validated on assignment."""
+    """Base of every stage config: unknown keys are errors, values are validated on assignment,
+    and a number must be finite (no ``.inf`` or ``.nan``, no ``1e400``)."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 C = TypeVar("C", bound=StageConfig)

@@ -1,7 +1,12 @@
-"""pydantic ValidationError -> located problems: FILE:LINE: key.path: message."""
+"""pydantic ValidationError -> located problems: FILE:LINE: key.path: message.
+
+Also :func:`nonfinite_problems`: no number in a config may be infinite or NaN (``.inf``, ``1e400``,
+``"1e400 m"``), whatever model it belongs to; each is reported where it was set.
+"""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
@@ -52,4 +57,29 @@ def validation_problems(exc: ValidationError, located: Located, model: type[Base
         where = located.loc(path)
         key = ".".join(str(p) for p in ((prefix,) if prefix else ()) + path) or None
         problems.append(InputError(msg, file=where.file if where else None, line=where.line if where else None, key=key))
+    return problems
+
+
+def _nonfinite(value: Any, path: KeyPath) -> list[tuple[KeyPath, float]]:
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, float):
+        return [] if math.isfinite(value) else [(path, value)]
+    if isinstance(value, BaseModel):
+        return [hit for name in type(value).model_fields for hit in _nonfinite(getattr(value, name), (*path, name))]
+    if isinstance(value, list | tuple):
+        return [hit for i, v in enumerate(value) for hit in _nonfinite(v, (*path, i))]
+    if isinstance(value, dict):
+        return [hit for k, v in value.items() for hit in _nonfinite(v, (*path, k))]
+    return []
+
+
+def nonfinite_problems(model: BaseModel, located: Located, prefix: str | None = None) -> list[InputError]:
+    """One :class:`InputError` per infinite or NaN number in a validated config model."""
+    problems = []
+    for path, value in _nonfinite(model, ()):
+        where = located.loc(path)
+        key = ".".join(str(p) for p in ((prefix,) if prefix else ()) + path) or None
+        problems.append(InputError(f"Input should be a finite number (got {value!r})",
+                                   file=where.file if where else None, line=where.line if where else None, key=key))
     return problems

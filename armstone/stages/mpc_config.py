@@ -21,7 +21,7 @@ DEFAULT_BASE_WEIGHT = {"quadratic": 20.0, "barrier": 0.0, "hybrid": 2.0}
 class MPCConfig(BaseModel):
     """Whole-body MPC (paper Sec. III-B, IV-B, V)."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
     mode: Literal["quadratic", "barrier", "hybrid"] = Field(
         "hybrid",

@@ -28,7 +28,7 @@ OptionalMetresPerSecond = MetresPerSecond | None
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 # ------------------------------------------------------------------------------------ outlines

@@ -72,3 +72,21 @@ def test_unknown_pipeline_lists_known_ones(tmp_path: Path, inproc) -> None:
     proj = make_project(tmp_path)
     code, _, err = inproc(["pipeline", "run", "nope"], proj)
     assert code == 2 and "no pipeline file 'nope'" in err and "demo.yaml" in err
+
+
+@pytest.mark.parametrize("where,text,expected", [
+    ("file", "n: 4\noffset_m: .inf\n", "configs/source.yaml:2: source.offset_m: Input should be a finite number"),
+    ("file", "n: 4\noffset_m: 1e400 mm\n", "configs/source.yaml:2: source.offset_m: Input should be a finite number"),
+    ("file", "n: 4\noffset_m: -.inf\n", "configs/source.yaml:2: source.offset_m: Input should be a finite number"),
+    ("file", "n: 4\noffset_m: .nan\n", "configs/source.yaml:2: source.offset_m: Input should be a finite number"),
+    ("set", "total.scale=1e400", "--set:1: total.scale: Input should be a finite number"),
+    ("set", "total.scale=.inf", "--set:1: total.scale: Input should be a finite number"),
+    ("set", "source.n=.inf", "--set:1: source.n: Input should be a finite number"),
+])
+def test_non_finite_numbers_are_refused_where_they_are_set(where: str, text: str, expected: str, tmp_path: Path,
+                                                           inproc) -> None:
+    proj = make_project(tmp_path, files={"configs/source.yaml": text} if where == "file" else None)
+    code, _, err = inproc(["pipeline", "run", "demo", *(["--set", text] if where == "set" else [])], proj)
+    assert code == 2
+    assert expected in err, err
+    assert not (proj / ".armstone").exists()
