@@ -168,6 +168,10 @@ class LayerEvaluation:
     ``pitch_rad`` (what Fig. 9 draws; a 29-minute layer at 100 Hz is 2.8 MB)."""
 
 
+#: Metrics of :func:`evaluate_layer` (and of the run summary) that are wall-clock figures.
+WALL_CLOCK_METRICS = ("solve_time_median_ms", "solve_time_p95_ms", "solve_time_max_ms")
+
+
 def _solve_metrics(exe: ExecutedLayer) -> dict[str, float]:
     upd = np.asarray(exe.mpc_update, dtype=bool)
     st = np.asarray(exe.solve_time_s, dtype=np.float64)

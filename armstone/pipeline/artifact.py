@@ -135,7 +135,9 @@ class Artifact(_Reader):
     inputs : dict
         Input name -> key (or list of keys).
     metrics : dict
-        The scalar metrics the stage returned.
+        The scalar metrics the stage returned, and its wall-clock timings.
+    timings : dict
+        The wall-clock figures among ``metrics`` (they differ from run to run).
     """
 
     def __init__(self, directory: Path, manifest: dict[str, Any]) -> None:
@@ -146,6 +148,7 @@ class Artifact(_Reader):
         self.config: dict[str, Any] = manifest["config"]
         self.inputs: dict[str, Any] = manifest["inputs"]
         self.metrics: dict[str, float] = manifest.get("metrics", {})
+        self.timings: dict[str, float] = manifest.get("timings", {})
         self._checked: set[str] = set()
 
     def files(self) -> list[str]:

@@ -282,6 +282,7 @@ class Runner:
         t0 = time.time()
         try:
             metrics = _scalar_metrics(st.name, st.stage.run(ctx))
+            timings = _scalar_metrics(st.name, ctx.timings)
         except BaseException as exc:
             staging.abort()
             units.abandon()
@@ -298,7 +299,7 @@ class Runner:
             "stage": st.kind, "name": st.name, "pipeline": p.name, "version": st.stage.version,
             "config": st.config_json, "inputs": material["inputs"], "input_files": st.files,
             "started": _iso(t0), "ended": _iso(t1), "duration_s": round(t1 - t0, 6),
-            "resumed_units": done, "metrics": metrics,
+            "resumed_units": done, "metrics": {**metrics, **timings}, "timings": timings,
         })
         self.reporter.info(f"          {st.name} done in {t1 - t0:.2f} s")
         return art

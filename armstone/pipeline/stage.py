@@ -117,6 +117,13 @@ class StageContext(Generic[C]):
         A folder (made on first use by the stage) for what a failing stage wants the user to see,
         such as a picture of where planning got stuck; it is in the run folder, since the store
         keeps nothing of a failed stage.
+    timings : dict
+        Where the stage puts its wall-clock figures (``layer0.planning_time_s``), apart from the
+        metrics it returns: they differ from run to run, so they are no result. The run's
+        metrics show both; the artifact's manifest keeps them under ``timings``, and none of its
+        data files may hold them (a wall-clock file is named ``timings*``, see
+        :func:`armstone.pipeline.artifact.is_timing_file`). A resumed stage adds those of the
+        units it reused (``Unit.timings``).
     """
 
     name: str
@@ -129,6 +136,7 @@ class StageContext(Generic[C]):
     map: MapFn
     workers: int = 1
     diagnostics: Path = field(default_factory=lambda: Path("diagnostics"))
+    timings: dict[str, float] = field(default_factory=dict)
 
     def input(self, name: str) -> Artifact:
         """The single artifact wired to input ``name``."""

@@ -15,9 +15,12 @@ Topics (log time = simulation time from the layer start):
 ``/state`` (``armstone.RobotState``, ``state_rate_hz``)
     Joint positions, commanded inputs, the base velocity rendered.
 ``/solver`` (``armstone.SolverStats``, at every MPC solve)
-    Solve time, iterations, barrier values.
+    Iterations, barrier values.
 ``/log`` (``foxglove.Log``)
     How the layer ended.
+
+Nothing wall-clock goes in (no solve times, no wall time): the log is the same for the same
+inputs. Solve times are in the layer's timings file beside it.
 """
 
 from __future__ import annotations
@@ -232,8 +235,8 @@ def write_layer_log(
 
         upd = np.flatnonzero(trace.mpc_update)
         if len(upd):
-            names = ["solve_time_ms", "iterations"] + [f"barrier_{n}" for n in trace.barrier_names]
-            vals = np.column_stack([trace.solve_time_s[upd] * 1e3, trace.iterations[upd], trace.barrier[upd]])
+            names = ["iterations"] + [f"barrier_{n}" for n in trace.barrier_names]
+            vals = np.column_stack([trace.iterations[upd], trace.barrier[upd]])
             w_sol = w.channel("/solver", fs.plot_schema("armstone.SolverStats", "MPC solve statistics", {n: n for n in names}))
             write_plot_rows(w, w_sol, t_ns_all[upd], names, vals)
 

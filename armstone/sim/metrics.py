@@ -7,6 +7,10 @@ import numpy as np
 from armstone.sim.trace import SimTrace
 
 
+#: The keys of :func:`layer_metrics` that are wall-clock figures, not results of the simulation.
+WALL_CLOCK_METRICS = ("solve_time_median_ms", "solve_time_p99_ms", "wall_s", "realtime_factor")
+
+
 def layer_metrics(
     trace: SimTrace,
     q_lower: np.ndarray,

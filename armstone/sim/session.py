@@ -121,11 +121,13 @@ def write_layer_files(
     earlier: Sequence[DepositedBead],
     base_size_m: Sequence[float],
     bead_width_m: float,
+    timings_path: Path | None = None,
 ) -> dict[str, float]:
-    """Write the layer's files; return how long each took (``write_*_s``, wall seconds)."""
+    """Write the layer's files (the trace's wall-clock fields to ``timings_path``); return how
+    long each took (``write_*_s``, wall seconds)."""
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    trace.save(trace_path)
+    trace.save(trace_path, timings_path)
     DepositedBead.from_trace(trace).save(bead_path)
     timings["write_trace_s"] = time.perf_counter() - t0
     if log_path is not None:

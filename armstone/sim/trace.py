@@ -5,6 +5,10 @@ localisation estimate), the commands sent, the references, and the solver's stat
 contract between the ``simulate`` stage and the ``evaluate`` and ``report`` stages: its fields and
 its file format (``trace.npz``, written by :meth:`SimTrace.save`) are kept stable.
 
+Wall-clock figures (each solve's ``solve_time_s``, ``meta["wall_time_s"]``) are not results: the
+trace file leaves them out, so it is the same for the same inputs, and they go to a separate
+timings file (``save(path, timings_path)``) that :meth:`SimTrace.load` reads back beside it.
+
 Frames and conventions (docs/dataflow.md): base poses are ``(x, y, yaw)`` of ``world2base``; end
 effector poses are ``world2nozzle`` as ``(x, y, z, qw, qx, qy, qz)``; base velocities and commands
 are in the base frame.
@@ -19,9 +23,14 @@ from typing import Any
 
 import numpy as np
 
-FORMAT = "armstone.sim.trace/2"
-#: The format before asymmetric regions: one symmetric ``region_r`` (read as both bounds).
+FORMAT = "armstone.sim.trace/3"
+#: Formats still read: /2 held the wall-clock fields itself; /1 also had one symmetric
+#: ``region_r`` (read as both bounds).
+_FORMAT_V2 = "armstone.sim.trace/2"
 _FORMAT_V1 = "armstone.sim.trace/1"
+TIMINGS_FORMAT = "armstone.sim.trace-timings/1"
+#: Array fields that hold wall-clock times, written to the timings file, never to the trace.
+WALL_CLOCK = ("solve_time_s",)
 
 #: Array fields and their trailing shapes (``None`` is the barrier count, known per trace).
 _ARRAYS: dict[str, tuple[int | None, ...]] = {
@@ -92,12 +101,14 @@ class SimTrace:
     mpc_update : ndarray of bool, shape (n,)
         A new MPC solve was made at this sample.
     solve_time_s : ndarray, shape (n,)
-        Wall time of the solve made at this sample, s; NaN where ``mpc_update`` is False.
+        Wall time of the solve made at this sample, s; NaN where ``mpc_update`` is False, and
+        everywhere when the trace was read without its timings file.
     iterations : ndarray of int, shape (n,)
         Solver iterations of the solve made at this sample; 0 where ``mpc_update`` is False.
     meta : dict
         JSON-able facts: ``mode``, ``localisation``, ``seed``, ``status`` (``"complete"`` or
-        ``"diverged"``), ``message`` (what diverged), ``wall_time_s``, rates.
+        ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` (wall-clock: from the timings
+        file), rates.
     """
 
     layer: int
@@ -186,27 +197,41 @@ class SimTrace:
 
     # ------------------------------------------------------------------ persistence
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """Every field as a numpy array (meta and barrier names as JSON strings)."""
-        out = {name: np.asarray(getattr(self, name)) for name in _ARRAYS}
+        """Every result field as a numpy array (meta and barrier names as JSON strings), without
+        the wall-clock ones (:meth:`timing_arrays`)."""
+        out = {name: np.asarray(getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
         out["layer"] = np.asarray(self.layer, dtype=np.int64)
         out["barrier_names"] = np.asarray(json.dumps(self.barrier_names))
-        out["meta"] = np.asarray(json.dumps(self.meta, sort_keys=True))
+        meta = {k: v for k, v in self.meta.items() if k != "wall_time_s"}
+        out["meta"] = np.asarray(json.dumps(meta, sort_keys=True))
         out["format"] = np.asarray(FORMAT)
         return out
 
-    def save(self, path: str | Path) -> Path:
+    def timing_arrays(self) -> dict[str, np.ndarray]:
+        """The wall-clock fields: each solve's time and the layer's wall time, s."""
+        out = {name: np.asarray(getattr(self, name)) for name in WALL_CLOCK}
+        out["wall_time_s"] = np.asarray(float(self.meta.get("wall_time_s", np.nan)))
+        out["format"] = np.asarray(TIMINGS_FORMAT)
+        return out
+
+    def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
         """Write ``trace.npz`` (uncompressed: a 28-minute layer is ~100 MB of float64; the
-        figures are read back often, written once)."""
+        figures are read back often, written once), and the wall-clock fields to
+        ``timings_path`` (left out when it is None)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
             np.savez(f, **self.to_arrays())
+        if timings_path is not None:
+            with Path(timings_path).open("wb") as f:
+                np.savez(f, **self.timing_arrays())
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> SimTrace:
-        """Read a file written by :meth:`save` (a ``trace/1`` file's symmetric ``region_r`` becomes
-        both bounds).
+    def load(cls, path: str | Path, timings_path: str | Path | None = None) -> SimTrace:
+        """Read a file written by :meth:`save`, with the wall-clock fields from ``timings_path``
+        (NaN without it). A ``trace/2`` file carries them itself; a ``trace/1`` file's symmetric
+        ``region_r`` becomes both bounds.
 
         Raises
         ------
@@ -215,16 +240,29 @@ class SimTrace:
         """
         with np.load(Path(path), allow_pickle=False) as data:
             fmt = str(data["format"]) if "format" in data.files else None
-            if fmt not in (FORMAT, _FORMAT_V1):
+            if fmt not in (FORMAT, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
             if fmt == _FORMAT_V1:
-                kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS if not name.startswith("region_r_")}
+                kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS
+                                          if not name.startswith("region_r_") and name in data.files}
                 kwargs["region_r_minus"], kwargs["region_r_plus"] = data["region_r"], data["region_r"]
             else:
-                kwargs = {name: data[name] for name in _ARRAYS}
+                kwargs = {name: data[name] for name in _ARRAYS if name in data.files}
             kwargs["layer"] = int(data["layer"])
             kwargs["barrier_names"] = json.loads(str(data["barrier_names"]))
             kwargs["meta"] = json.loads(str(data["meta"]))
+        n = len(kwargs["t_s"])
+        for name in WALL_CLOCK:
+            kwargs.setdefault(name, np.full(n, np.nan))
+        if fmt == FORMAT:
+            if timings_path is not None and Path(timings_path).is_file():
+                with np.load(Path(timings_path), allow_pickle=False) as tim:
+                    if str(tim["format"]) != TIMINGS_FORMAT:
+                        raise ValueError(f"{timings_path}: expected format {TIMINGS_FORMAT!r}, got {str(tim['format'])!r}")
+                    for name in WALL_CLOCK:
+                        kwargs[name] = tim[name]
+                    if np.isfinite(tim["wall_time_s"]):
+                        kwargs["meta"]["wall_time_s"] = float(tim["wall_time_s"])
         return cls(**kwargs)
 
     @classmethod

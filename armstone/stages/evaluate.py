@@ -9,7 +9,9 @@ plus run-level ones (``ee_mean_mm``, ``icp_mm``), so ``armstone metrics check`` 
 
 Files: ``evaluation.json`` (labels, the keys of the inputs, every metric, the alignments) and per
 layer ``layer<L>/icp.npz``, ``layer<L>/paired.npz``, ``layer<L>/spacing.npz``,
-``layer<L>/series.npz`` (the arrays behind the report's figures).
+``layer<L>/series.npz`` (the arrays behind the report's figures). The wall-clock figures (MPC
+solve times) are apart: ``timings.json`` (their metrics) and ``layer<L>/timings.npz`` (each
+solve's time), so every other file is the same for the same simulation.
 """
 
 from __future__ import annotations
@@ -184,6 +186,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
 
     from armstone.errors import InputError
     from armstone.evaluate import EvaluationParams, ExecutedLayer, ReferencePath, evaluate_run
+    from armstone.evaluate.layer import WALL_CLOCK_METRICS
     from armstone.sim.trace import SimTrace
     from armstone.task.print_task import PrintTask
 
@@ -197,7 +200,12 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         raise InputError(f"layers {missing} were not simulated (the simulation has {simulated})", key="layers")
     if not wanted:
         raise InputError(f"{sim_art!r} holds no layer<L>/trace.npz")
-    first = SimTrace.load(sim_art.path(f"layer{wanted[0]}/trace.npz"))
+    def trace(L: int) -> SimTrace:
+        timings = f"layer{L}/timings.npz"
+        return SimTrace.load(sim_art.path(f"layer{L}/trace.npz"),
+                             sim_art.path(timings) if sim_art.exists(timings) else None)
+
+    first = trace(wanted[0])
     labels = run_labels(sim_art.config, first.meta)
     frame = labels["region_frame"] if cfg.region_frame == "auto" else cfg.region_frame
     params = EvaluationParams(
@@ -212,6 +220,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     )
     statuses: dict[int, dict[str, Any]] = {}
     extra: dict[int, dict[str, Any]] = {}
+    solve_times: dict[int, np.ndarray] = {}
     regions_art = ctx.inputs.get("regions")
     smooth_art = ctx.inputs.get("smooth")
 
@@ -220,7 +229,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
             for L in wanted:
                 if L >= task.n_layers:
                     raise InputError(f"the simulation ran layer {L}; the task has {task.n_layers} layers")
-                tr = first if L == wanted[0] else SimTrace.load(sim_art.path(f"layer{L}/trace.npz"))
+                tr = first if L == wanted[0] else trace(L)
                 statuses[L] = {k: tr.meta.get(k) for k in ("status", "message", "mode", "localisation")}
                 layer = task.layers[L]
                 ref = ReferencePath(layer.xyz_m, layer.s_m, layer.extruding)
@@ -234,8 +243,8 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
                 upd = np.flatnonzero(tr.mpc_update)
                 extra[L] = {"base_t_s": tr.t_s[keep], "base_true": tr.base_true[keep], "base_ref": tr.base_ref[keep],
                             "region_r_minus": r_lo[keep], "region_r_plus": r_hi[keep], "solve_t_s": tr.t_s[upd],
-                            "solve_time_s": tr.solve_time_s[upd],
                             "iterations": tr.iterations[upd]}
+                solve_times[L] = tr.solve_time_s[upd]
                 statuses[L]["regions_from"] = region_from
                 yield L, ref, exe
                 bar.advance()
@@ -260,9 +269,21 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         ctx.out.save_npz(f"layer{L}/spacing.npz", index=sp.index, neighbour=sp.neighbour, ref_m=sp.ref_m,
                          exec_m=sp.exec_m, nominal_m=np.asarray(sp.nominal_m), bead_width_m=np.asarray(sp.bead_width_m))
         ctx.out.save_npz(f"layer{L}/series.npz", **ev.series, **extra[L])
+        ctx.out.save_npz(f"layer{L}/timings.npz", solve_time_s=solve_times[L])
         ctx.log.info("layer %d (%s): EE %.2f mm mean, ICP %.2f mm", L, labels["mode"],
                      ev.metrics.get("ee_mean_mm", float("nan")), ev.metrics.get("icp_mm", float("nan")))
     result.summary["complete"] = float(all(ev.metrics["complete"] == 1.0 for ev in result.layers.values()))
+    flat = result.flat_metrics()
+    walls = {k: flat.pop(k) for k in list(flat) if k.rsplit(".", 1)[-1] in WALL_CLOCK_METRICS}
+    ctx.timings.update(walls)
+    layer_walls = {L: {k: ev.metrics.pop(k) for k in WALL_CLOCK_METRICS if k in ev.metrics}
+                   for L, ev in result.layers.items()}
+    summary_walls = {k: result.summary.pop(k) for k in WALL_CLOCK_METRICS if k in result.summary}
+    ctx.out.save_json("timings.json", _json_safe({
+        "format": "armstone.evaluation-timings/1",
+        "layers": {str(L): m for L, m in layer_walls.items()},
+        "summary": summary_walls,
+    }))
     ctx.out.save_json("evaluation.json", _json_safe({
         "format": "armstone.evaluation/1",
         "labels": labels,
@@ -277,12 +298,12 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         "registration": {str(L): reg.metrics() for L, reg in result.registration.items()},
         "summary": result.summary,
     }))
-    return result.flat_metrics()
+    return flat
 
 
 STAGE = StageDef(
     name="evaluate",
-    version="2",
+    version="3",
     config=EvaluateConfig,
     run=run,
     inputs={

@@ -108,7 +108,7 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     with ctx.progress.task("map chunks", total=c.chunks, unit="chunk") as bar:
         rm = build_reachability_map(model, settings, map_fn=ctx.map, progress=bar.update)
     metrics = {k: float(v) for k, v in rm.stats.items()}
-    metrics["build_time_s"] = float(rm.build_time_s or 0.0)
+    ctx.timings["build_time_s"] = float(rm.build_time_s or 0.0)  # wall-clock: apart from the results
     a = c.agreement
     if a.n_points > 0:
         with ctx.progress.task("IK agreement", total=1, unit="check") as bar:

@@ -7,7 +7,9 @@ paper's numbers, the paper's findings checked, Fig. 6 (base paths and regions pe
 from the side, solve and planning times, and the key and config behind every number. Runs are
 labelled by what their simulation's config says (MPC mode, localisation); evaluations of the
 same mode, localisation and task on disjoint layers join into one run (bowtie-compare's hybrid
-layers 1-3 and 4-5). ``report.json`` holds the comparison and findings as data.
+layers 1-3 and 4-5). ``report.json`` holds the comparison and findings as data. Wall-clock times
+(solve and planning) are on ``timings.html`` with their figures under ``timings/``, apart from the
+results: every other file is the same for the same results.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ class ReportConfig(StageConfig):
     bin_s: Seconds = Field(5.0, gt=0, description="time bins of Fig. 9, s (chosen here: 15 cm of path at 3 cm/s)")
 
 
-def _layer_view(art, L: int, info: dict[str, Any], sim_key: str | None):
+def _layer_view(art, L: int, info: dict[str, Any], sim_key: str | None, timings: dict[str, float]):
     import numpy as np
 
     from armstone.viz.report_data import LayerView
@@ -50,10 +52,11 @@ def _layer_view(art, L: int, info: dict[str, Any], sim_key: str | None):
         return art.load_npz(name) if art.exists(name) else {}
 
     series, paired, spacing = npz(f"layer{L}/series.npz"), npz(f"layer{L}/paired.npz"), npz(f"layer{L}/spacing.npz")
+    series = {**series, **npz(f"layer{L}/timings.npz")}  # solve times (an older evaluation kept them in series)
     z3 = np.zeros((0, 3))
     exec_xyz = paired.get("exec_xyz", z3)
     return LayerView(
-        index=L, metrics=dict(info.get("metrics", {})), eval_key=art.key, sim_key=sim_key,
+        index=L, metrics=dict(info.get("metrics", {})), timings=dict(timings), eval_key=art.key, sim_key=sim_key,
         status=dict(info.get("status", {})),
         ee_t_s=series.get("ee_t_s", np.zeros(0)), ee_err_m=series.get("ee_err_m", np.zeros(0)),
         ref_xyz=paired.get("ref_xyz", z3), exec_xyz=exec_xyz,
@@ -79,10 +82,11 @@ def build_runs(evaluations, simulations) -> list:
     groups: dict[tuple[str, str, str], list[RunView]] = {}
     for art in sorted(evaluations, key=lambda a: a.key):
         doc = art.load_json("evaluation.json")
+        walls = art.load_json("timings.json").get("layers", {}) if art.exists("timings.json") else {}
         lab = doc["labels"]
         sim_key = doc["simulate"]["key"]
-        layers = {int(L): _layer_view(art, int(L), info, sim_key) for L, info in sorted(doc["layers"].items(),
-                                                                                       key=lambda kv: int(kv[0]))}
+        layers = {int(L): _layer_view(art, int(L), info, sim_key, walls.get(L, {}))
+                  for L, info in sorted(doc["layers"].items(), key=lambda kv: int(kv[0]))}
         sim = sims.get(sim_key)
         run = RunView(
             label=f"{lab['mode']} / {lab['localisation']}", mode=lab["mode"], localisation=lab["localisation"],
@@ -143,7 +147,8 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
                              {lay.index: float(np.median(lay.xyz_m[:, 2])) for lay in task.layers},
                              task.bead_width_m, task.layer_height_m)
     name = task_view.name if task_view is not None else "task " + runs[0].task_keys[0][:12]
-    upstream = [UpstreamView(a.stage, a.key, a.config, a.metrics)
+    upstream = [UpstreamView(a.stage, a.key, a.config, {k: v for k, v in a.metrics.items() if k not in a.timings},
+                             dict(a.timings))
                 for slot in ("task", "tcpp", "smooth", "regions") for a in ctx.input_list(slot)]
     settings = ReportSettings(
         title=cfg.title or f"armstone report: {name}", dpi=cfg.dpi, closeup_size_m=cfg.closeup_size_m,
@@ -166,7 +171,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="2",
+    version="3",
     config=ReportConfig,
     run=run,
     inputs={

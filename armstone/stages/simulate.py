@@ -9,7 +9,11 @@ task that this run does not simulate counts as printed exactly as planned.
 
 Files per layer ``L``: ``layer<L>/trace.npz`` (:class:`armstone.sim.SimTrace`, 100 Hz),
 ``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove),
-``layer<L>/commands.csv`` (the commanded velocities at 100 Hz). A layer that diverges stops the
+``layer<L>/commands.csv`` (the commanded velocities at 100 Hz), and the wall-clock sidecar
+``layer<L>/timings.npz`` (each MPC solve's wall time): every other file is the same for the same
+config, whether the run was interrupted and resumed or not. Wall-clock metrics (solve times,
+wall and real-time factors, write times) are kept with each layer's checkpoint, so a resumed run
+reports them for the layers it reused. A layer that diverges stops the
 stage; what it recorded up to then (trace, bead, MCAP log, commands) is written to the run folder's
 ``diagnostics/<stage>/layer<L>/``, whose path the error names. The layers before it stay committed,
 and a rerun after a config change starts the diverged layer afresh.
@@ -221,15 +225,15 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         plant.close()
 
 
-def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> dict[str, float]:
-    """Write the layer's files into ``unit`` and compute its metrics (not committed here)."""
+def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> tuple[dict[str, float], dict[str, float]]:
+    """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     import numpy as np
 
     from armstone.sim.bead import DepositedBead
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.layer_log import LogRates
     from armstone.sim.timeline import rate_ticks
-    from armstone.sim.metrics import layer_metrics
+    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
     from armstone.sim.session import write_layer_files
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
@@ -242,6 +246,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
         log_path=unit.path("log.mcap") if lg.mcap else None,
         commands_path=unit.path("commands.csv") if lg.csv else None,
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
+        timings_path=unit.path("timings.npz"),
     )
     beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
     volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
@@ -249,11 +254,13 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
-    m.update(timings)
+    walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
+    walls.update(timings)
     written = sum(timings.values())
-    m["realtime_factor_with_files"] = trace.duration_s / (m["wall_s"] + written) if m["wall_s"] > 0 else float("nan")
+    walls["realtime_factor_with_files"] = (trace.duration_s / (walls["wall_s"] + written) if walls["wall_s"] > 0
+                                           else float("nan"))
     m["diverged"] = float(trace.meta.get("status") != "complete")
-    return {k: float(v) for k, v in m.items()}
+    return {k: float(v) for k, v in m.items()}, walls
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
@@ -299,15 +306,16 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 except SimulationDiverged as exc:
                     where = _FailedLayer(ctx.diagnostics / f"layer{L}")
                     if exc.trace is not None:
-                        m = _finish_layer(cfg, where, exc.trace, refs[L], model, task, earlier)
-                        where.save_metrics(m, what=exc.what, t_s=exc.t_s)
+                        m, walls = _finish_layer(cfg, where, exc.trace, refs[L], model, task, earlier)
+                        where.save_metrics({**m, **walls}, what=exc.what, t_s=exc.t_s)
                     raise exc.located_at(str(where.path("log.mcap"))) from exc
-                unit_metrics = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
-                unit.commit(metrics=unit_metrics)
+                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
+                unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(float(refs[L].t_s[-1] - refs[L].t_s[0]))
             beads[L] = DepositedBead.load(unit.path("bead.npz"))
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
+            ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
     return metrics
 
 
@@ -336,7 +344,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="3",
+    version="4",
     config=SimulateConfig,
     run=run,
     inputs={

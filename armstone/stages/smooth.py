@@ -64,10 +64,10 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
                 if cfg.plot:
                     write_path_png(unit.path("reference.png"), task, L, ref.nodes, ref.xyyaw, None,
                                    paths[L].nodes, model, cfg.plot_dpi)
-                unit.commit(metrics=m)
-                # wall-clock seconds: in the run's metrics only, never in the artifact's files
-                metrics.update({f"layer{L}.{k}": float(v) for k, v in timings.items()})
+                # wall-clock seconds: with the checkpoint and in the run's metrics, never in the artifact's files
+                unit.commit(metrics=m, timings=timings)
             metrics.update({f"layer{L}.{k}": float(v) for k, v in unit.metrics.items()})
+            ctx.timings.update({f"layer{L}.{k}": float(v) for k, v in unit.timings.items()})
             bar.advance()
     ctx.out.copy_in("validity.json", tcpp.path("validity.json"))
     return metrics

@@ -209,8 +209,7 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
                 unit.save_json("stats.json", m)
                 if cfg.plot.enabled:
                     write_path_png(unit.path("path.png"), task, L, path.nodes, None, None, None, model, cfg.plot.dpi)
-                unit.commit(metrics=m)
-                timings.update({f"layer{L}.{key}": v for key, v in path.timings.items()})
+                unit.commit(metrics=m, timings=path.timings)
                 ctx.log.info("layer %d: %d nodes, first solution after %.2f s, planning %.2f s", L,
                              len(path.nodes), path.timings["time_to_first_s"], path.timings["planning_time_s"])
                 bar.advance()
@@ -220,6 +219,7 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
         unit = ctx.units[f"layer{L}"]
         layer_paths[L] = BasePath.load(unit.path("nodes.npz"))
         metrics.update({f"layer{L}.{k}": float(v) for k, v in unit.metrics.items()})
+        timings.update({f"layer{L}.{k}": float(v) for k, v in unit.timings.items()})  # reused layers' too
     transits = _transits(cfg, inputs, layer_paths)
     transits.save(ctx.out.path("transits.npz"))
     spec.save(ctx.out.path("validity.json"))
@@ -227,10 +227,10 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
         metrics.update({f"transit{t.from_layer}.{k}": float(v) for k, v in t.stats.items()})
         timings.update({f"transit{t.from_layer}.{k}": float(v) for k, v in t.timings.items()})
     metrics["layers_planned"] = float(sum(metrics[f"layer{L}.success"] for L in range(task.n_layers)))
-    # Wall-clock figures only for the layers planned in this run (a resumed run has none for the
-    # others): they live in the run's metrics, never in the artifact's files.
-    metrics.update(timings)
-    metrics["planning_time_s"] = float(sum(v for k, v in timings.items() if k.endswith(".planning_time_s")))
+    # Wall-clock figures, kept with each layer's checkpoint: in the run's metrics, never in the
+    # artifact's files.
+    timings["planning_time_s"] = float(sum(v for k, v in timings.items() if k.endswith(".planning_time_s")))
+    ctx.timings.update(timings)
     return metrics
 
 

@@ -56,10 +56,10 @@ _LAYER_TIME = re.compile(r"^layer(\d+)\.(.+_s)$")
 
 
 def planning_figure(upstream: Sequence[UpstreamView], path: str | Path, *, dpi: int) -> Path | None:
-    """Per-layer times the planning stages report (metrics named ``layer<L>.<name>_s``)."""
+    """Per-layer wall-clock times the planning stages report (timings named ``layer<L>.<name>_s``)."""
     series: dict[str, dict[int, float]] = {}
     for up in upstream:
-        for name, value in sorted(up.metrics.items()):
+        for name, value in sorted(up.timings.items()):
             m = _LAYER_TIME.match(name)
             if m and value is not None and np.isfinite(value):
                 series.setdefault(f"{up.stage}: {m.group(2)}", {})[int(m.group(1))] = float(value)

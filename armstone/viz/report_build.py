@@ -2,7 +2,8 @@
 
 ``build_report`` takes :mod:`armstone.viz.report_data` views (plain arrays) and a directory (or a
 function naming where a relative file goes), and writes ``report.html`` and ``fig/*.png``. It reads nothing else, so the same views give the
-same bytes.
+same bytes. Wall-clock figures (solve and planning times) are apart: ``timings.html`` and
+``timings/*.png``; ``report.html`` only names them, so it is the same for the same results.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ class ReportResult:
     html: Path
     figures: list[str]
     metrics: dict[str, float]
+    timings_html: Path | None = None
 
 
 def measured_rows(runs: Sequence[RunView]) -> list[MeasuredLayer]:
@@ -106,11 +108,11 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     colours = {r.label: r.colour for r in runs}
     figs: list[tuple[str, str]] = []
 
-    def add(result, caption: str) -> None:
+    def add(result, caption: str, folder: str = "fig") -> None:
         if result is None:
             return
         p, extra = result if isinstance(result, tuple) else (result, "")
-        figs.append((f"fig/{Path(p).name}", caption + (f"; {extra}." if extra else ".")))
+        figs.append((f"{folder}/{Path(p).name}", caption + (f"; {extra}." if extra else ".")))
 
     body: list[str] = [sections.runs_section(runs, task), sections.findings_section(findings),
                        sections.table1_section(comparison, keys, settings.disagree_pct)]
@@ -162,17 +164,23 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     figure_block("The printed result (Fig. 8, Fig. 10)", n)
 
     n = len(figs)
-    add(solve_time_figure(runs, fig_dir / "solve_time.png", dpi=settings.dpi),
+    add(solve_time_figure(runs, path_for("timings/solve_time.png"), dpi=settings.dpi),
         "MPC solve wall time and iterations per solve, pooled over layers; wall times depend on the machine "
-        "that ran the simulation and on its load at the time")
-    add(planning_figure(upstream, fig_dir / "planning.png", dpi=settings.dpi),
-        "Per-layer times reported by the planning stages")
-    figure_block("Planning and solve times", n)
+        "that ran the simulation and on its load at the time", folder="timings")
+    add(planning_figure(upstream, path_for("timings/planning.png"), dpi=settings.dpi),
+        "Per-layer wall-clock times reported by the planning stages", folder="timings")
+    timing_figs = figs[n:]
+    figure_block("Planning and solve times", n, sections.timings_note())
 
     body.append(sections.metrics_section(runs))
     body.append(sections.provenance_section(runs, task, upstream, report_config))
     html_path = path_for("report.html")
     html_path.write_text(page(settings.title, body))
+    timings_path = path_for("timings.html")
+    timings_path.write_text(page(f"{settings.title}: wall-clock times",
+                                 ['<p><a href="report.html">Back to the results.</a></p>',
+                                  "".join(figure_html(name, c) for name, c in timing_figs),
+                                  sections.timings_section(runs, upstream)]))
     status = [f.status for f in findings]
     metrics = {
         "runs": float(len(runs)),
@@ -182,4 +190,4 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
         "claims_not_tested": float(status.count("not tested")),
         "paper_disagreements": float(n_disagree),
     }
-    return ReportResult(html=html_path, figures=[p for p, _ in figs], metrics=metrics)
+    return ReportResult(html=html_path, figures=[p for p, _ in figs], metrics=metrics, timings_html=timings_path)

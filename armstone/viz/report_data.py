@@ -21,7 +21,9 @@ class LayerView:
     index : int
         0-based (printed from 1).
     metrics : dict
-        The evaluation's metrics of the layer.
+        The evaluation's metrics of the layer (results only).
+    timings : dict
+        Its wall-clock figures (solve times), shown apart from the results.
     eval_key, sim_key : str
         The artifacts the layer's numbers come from.
     status : dict
@@ -47,6 +49,7 @@ class LayerView:
 
     index: int
     metrics: dict[str, float]
+    timings: dict[str, float] = field(default_factory=dict)
     eval_key: str = ""
     sim_key: str | None = None
     status: dict[str, Any] = field(default_factory=dict)
@@ -133,9 +136,11 @@ class TaskView:
 
 @dataclass
 class UpstreamView:
-    """An upstream artifact shown for provenance (slice, tcpp, smooth, regions)."""
+    """An upstream artifact shown for provenance (slice, tcpp, smooth, regions): its config, its
+    metrics (results) and, apart, its wall-clock timings (planning times)."""
 
     stage: str
     key: str
     config: dict[str, Any]
     metrics: dict[str, float]
+    timings: dict[str, float] = field(default_factory=dict)

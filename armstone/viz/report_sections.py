@@ -109,12 +109,14 @@ _MORE = (
     ("region_excess_max_xy_m", "max violation (m)", 3), ("line_spacing_mean_mm", "line spacing (mm)", 2),
     ("line_spacing_min_mm", "min spacing (mm)", 2), ("bead_overlap_share", "beads overlap", 3),
     ("misalign_mean_mm", "layer misreg. (mm)", 2), ("loc_err_max_m", "loc. err max (m)", 3),
-    ("s_covered_share", "covered", 3), ("solve_time_median_ms", "solve median (ms)", 2),
+    ("s_covered_share", "covered", 3),
 )
+_TIMINGS = (("solve_time_median_ms", "solve median (ms)", 2), ("solve_time_p95_ms", "solve p95 (ms)", 2),
+            ("solve_time_max_ms", "solve max (ms)", 2))
 
 
 def metrics_section(runs: Sequence[RunView]) -> str:
-    """Orientation, base, region, print-quality, localisation and solver numbers per layer."""
+    """Orientation, base, region, print-quality and localisation numbers per layer."""
     rows = []
     for r in runs:
         for lv in r.layers.values():
@@ -149,8 +151,32 @@ def provenance_section(runs: Sequence[RunView], task: TaskView | None, upstream:
         parts.append("<h3>Upstream</h3>")
         for up in upstream:
             parts.append(config_block(f"{esc(up.stage)} <code>{esc(up.key)}</code>",
-                                      {"config": up.config, "metrics": up.metrics}))
+                                      {"config": up.config,
+                                       "metrics": {k: v for k, v in up.metrics.items() if k not in up.timings}}))
     if task is not None:
         parts.append(f"<p>Task artifact <code>{esc(task.key)}</code>.</p>")
     parts.append(config_block("this report's config", report_config))
+    return "".join(parts)
+
+
+def timings_note() -> str:
+    """What the results page says about where the wall-clock numbers are (HTML, no paragraph)."""
+    return ("Wall-clock times depend on the machine and its load, so they are kept apart from the results: "
+            "the numbers behind these figures (solve times per layer, planning times per stage) are on "
+            '<a href="timings.html">timings.html</a>, beside this page.')
+
+
+def timings_section(runs: Sequence[RunView], upstream: Sequence[UpstreamView]) -> str:
+    """The wall-clock numbers: MPC solve times per run and layer, every upstream stage's timings."""
+    rows = [[f"L{lv.number}", esc(r.label)] + [fmt(lv.timings.get(k), d) for k, _, d in _TIMINGS] + [short(lv.eval_key)]
+            for r in runs for lv in r.layers.values()]
+    parts = ["<h2>MPC solve times per layer</h2><p>Wall time of each solve on the machine that ran the "
+             "simulation, at the load it had then.</p>",
+             table(["layer", "run"] + [h for _, h, _ in _TIMINGS] + ["evaluation"], rows, left=2)]
+    timed = [up for up in upstream if up.timings]
+    if timed:
+        parts.append("<h2>Upstream stages' timings (s)</h2>")
+        parts.append(table(["stage", "key", "timing", "value"],
+                           [[esc(up.stage), short(up.key), esc(k), fmt(v, 3)] for up in timed
+                            for k, v in sorted(up.timings.items())], left=3))
     return "".join(parts)

@@ -64,8 +64,8 @@ def source_run(ctx: StageContext[SourceConfig]) -> dict[str, float]:
     squares = list(ctx.map(_square, [(float(v), cfg.map_delay_s) for v in allx[:4]]))
     ctx.out.save_json("summary.json", {"sum": float(allx.sum()), "extra": extra, "squares": squares})
     ctx.out.save_json("timings.json", {"unit_wall_s": walls})
-    return {"total": float(allx.sum()) + extra, "count": float(allx.size),
-            **{f"u{i}.wall_s": w for i, w in enumerate(walls)}}
+    ctx.timings.update({f"u{i}.wall_s": w for i, w in enumerate(walls)})
+    return {"total": float(allx.sum()) + extra, "count": float(allx.size)}
 
 
 SOURCE = StageDef("demo_source", "1", SourceConfig, source_run, doc="Demo: seeded numbers in checkpointed units.")

@@ -96,7 +96,7 @@ def _simulate(ctx):
             meta={"mode": cfg.mpc.base_mode, "localisation": cfg.localisation.kind, "status": "complete",
                   "error_sources": ["jitter", "sag"], "region_frame": "world"},
         )
-        trace.save(ctx.out.path(f"layer{L}/trace.npz"))
+        trace.save(ctx.out.path(f"layer{L}/trace.npz"), ctx.out.path(f"layer{L}/timings.npz"))
         DepositedBead.from_trace(trace).save(ctx.out.path(f"layer{L}/bead.npz"))
     return {"layers": float(len(cfg.layers))}
 

@@ -18,6 +18,7 @@ import pytest
 from mcap.reader import make_reader
 
 from armstone.errors import InputError
+from armstone.pipeline.artifact import is_timing_file
 from armstone.pipeline.errors import StageFailed
 from armstone.pipeline.store import Store
 from armstone.pipeline.testing import run_stage
@@ -170,16 +171,17 @@ def test_interrupted_run_resumes_to_the_same_bytes(tmp_path, store, monkeypatch)
     monkeypatch.setattr(session, "simulate_print_layer", real)
     resumed = run_stage(_stage(), _config(), inputs, tmp_path / "b", store=store)
     assert resumed.manifest["resumed_units"] == ["layer0"]
+    # every data file is the same, byte for byte; only the wall-clock sidecars differ
+    data = [f for f in full.files() if not is_timing_file(f)]
+    assert resumed.files() == full.files() and {"layer0/timings.npz", "layer1/timings.npz"} <= set(full.files())
+    for name in data:
+        assert full.path(name).read_bytes() == resumed.path(name).read_bytes(), name
     for L in (0, 1):
-        a = SimTrace.load(full.path(f"layer{L}/trace.npz"))
-        b = SimTrace.load(resumed.path(f"layer{L}/trace.npz"))
-        for name in SimTrace.field_names():
-            if name in ("solve_time_s", "meta"):  # wall-clock figures: the only non-deterministic fields
-                continue
-            va, vb = getattr(a, name), getattr(b, name)
-            np.testing.assert_array_equal(va, vb) if isinstance(va, np.ndarray) else (va == vb)
-        for name in ("bead.npz", "commands.csv"):
-            assert full.path(f"layer{L}/{name}").read_bytes() == resumed.path(f"layer{L}/{name}").read_bytes()
+        a = SimTrace.load(full.path(f"layer{L}/trace.npz"), full.path(f"layer{L}/timings.npz"))
+        assert np.isfinite(a.solve_time_s[a.mpc_update]).all() and a.meta["wall_time_s"] > 0
+    # the reused layer keeps its wall-clock figures in the resumed run's metrics
+    assert {"layer0.wall_s", "layer0.solve_time_median_ms", "layer1.wall_s"} <= set(resumed.timings)
+    assert all(np.isfinite(resumed.metrics[k]) for k in resumed.timings)
 
 
 @pytest.mark.slow

@@ -63,3 +63,58 @@ def test_report_command_finds_the_html(smoke_run: tuple[Path, Path]) -> None:
     assert r.returncode == 0, r.stderr
     html = Path(r.stdout.strip().splitlines()[-1])
     assert html.name == "report.html" and html.is_file() and "Table I" in html.read_text()
+
+
+def _data_files(store: Path, key: str) -> dict[str, str]:
+    """sha256 of every data file of an artifact (not its manifest, not its wall-clock sidecars)."""
+    import hashlib
+
+    from armstone.pipeline.artifact import is_timing_file
+
+    d = store / "artifacts" / key
+    return {rel: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.rglob("*"))
+            if p.is_file() and (rel := p.relative_to(d).as_posix()) != "manifest.json" and not is_timing_file(rel)}
+
+
+@pytest.mark.slow
+def test_a_run_killed_mid_simulate_resumes_to_the_same_data_files(smoke_run: tuple[Path, Path],
+                                                                  tmp_path: Path) -> None:
+    """SIGKILL the CLI after simulate checkpointed layer 0; the resumed run's simulate, evaluate and
+    report artifacts hold the same bytes as the uninterrupted run's, and its metrics keep layer 0's
+    wall-clock figures."""
+    import json
+    import shutil
+    import signal
+    import time
+
+    work, _ = smoke_run
+    smoke = str(ROOT / "pipelines" / "smoke.yaml")
+    status = json.loads(_armstone(["pipeline", "status", smoke, "--json"], work).stdout)
+    keys = {d["stage"]: d["key"] for d in status}
+    copy = tmp_path / "copy"
+    shutil.copytree(work / ".armstone", copy / ".armstone")
+    for stage in ("simulate", "evaluate", "report"):
+        shutil.rmtree(copy / ".armstone" / "artifacts" / keys[stage])
+    env = {k: v for k, v in os.environ.items() if not k.startswith("ARMSTONE_")}
+    proc = subprocess.Popen([sys.executable, "-m", "armstone", "pipeline", "run", smoke], cwd=copy, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    layer0 = copy / ".armstone" / "units" / keys["simulate"] / "layer0" / "unit.json"
+    t0 = time.monotonic()
+    while not layer0.is_file() and proc.poll() is None and time.monotonic() - t0 < 600:
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=60)
+    assert layer0.is_file(), "simulate never checkpointed layer 0"
+    assert not (copy / ".armstone" / "artifacts" / keys["simulate"]).exists(), "the run finished before the kill"
+
+    r = _armstone(["pipeline", "run", smoke], copy)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "resuming simulate: 1 unit(s) already done (layer0)" in r.stdout
+    for stage in ("simulate", "evaluate", "report"):
+        a, b = _data_files(work / ".armstone", keys[stage]), _data_files(copy / ".armstone", keys[stage])
+        assert a.keys() == b.keys(), stage
+        assert a == b, (stage, [k for k in a if a[k] != b[k]])
+    run = sorted((copy / "runs" / "smoke").iterdir())[-1]  # the resumed run (the killed one is older)
+    metrics = json.loads((run / "metrics.json").read_text())["simulate"]
+    assert metrics["layer0.wall_s"] > 0 and metrics["layer0.solve_time_median_ms"] > 0
+    assert metrics["layer1.wall_s"] > 0

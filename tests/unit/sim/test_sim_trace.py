@@ -23,7 +23,7 @@ def random_trace(rng: np.random.Generator, n: int = 50, nb: int = 2) -> SimTrace
         ee_true=np.column_stack([rng.normal(size=(n, 3)), q(n)]), extruding=rng.random(n) < 0.8,
         barrier=rng.normal(size=(n, nb)), barrier_names=[f"b{i}" for i in range(nb)], mpc_update=upd,
         solve_time_s=np.where(upd, rng.random(n) * 1e-3, np.nan), iterations=np.where(upd, 1, 0),
-        meta={"mode": "hybrid", "status": "complete", "seed": 3},
+        meta={"mode": "hybrid", "status": "complete", "seed": 3, "wall_time_s": 1.5},
     )
 
 
@@ -31,7 +31,7 @@ def test_save_load_round_trip(tmp_path):
     rng = np.random.default_rng(0)
     for i in range(3):
         tr = random_trace(rng, n=20 + 10 * i, nb=i)
-        back = SimTrace.load(tr.save(tmp_path / f"t{i}.npz"))
+        back = SimTrace.load(tr.save(tmp_path / f"t{i}.npz", tmp_path / f"w{i}.npz"), tmp_path / f"w{i}.npz")
         for name in SimTrace.field_names():
             a, b = getattr(tr, name), getattr(back, name)
             if isinstance(a, np.ndarray):
@@ -46,6 +46,35 @@ def test_same_trace_same_bytes(tmp_path):
     a = tr.save(tmp_path / "a.npz").read_bytes()
     b = SimTrace.load(tmp_path / "a.npz").save(tmp_path / "b.npz").read_bytes()
     assert a == b
+
+
+def test_wall_clock_fields_go_to_the_timings_file_only(tmp_path):
+    """Two runs of the same layer differ only in their solve times: their trace files are equal."""
+    tr = random_trace(np.random.default_rng(5))
+    other = random_trace(np.random.default_rng(5))
+    other.solve_time_s = np.where(other.mpc_update, 2 * other.solve_time_s + 1e-3, np.nan)
+    other.meta["wall_time_s"] = 99.0
+    a = tr.save(tmp_path / "a.npz", tmp_path / "ta.npz").read_bytes()
+    b = other.save(tmp_path / "b.npz", tmp_path / "tb.npz").read_bytes()
+    assert a == b
+    assert (tmp_path / "ta.npz").read_bytes() != (tmp_path / "tb.npz").read_bytes()
+    bare = SimTrace.load(tmp_path / "b.npz")
+    assert np.isnan(bare.solve_time_s).all() and "wall_time_s" not in bare.meta
+    full = SimTrace.load(tmp_path / "b.npz", tmp_path / "tb.npz")
+    np.testing.assert_array_equal(full.solve_time_s, other.solve_time_s)
+    assert full.meta["wall_time_s"] == 99.0
+
+
+def test_a_version_2_trace_reads_its_own_solve_times(tmp_path):
+    tr = random_trace(np.random.default_rng(6))
+    old = {**tr.to_arrays(), **{k: v for k, v in tr.timing_arrays().items() if k != "format"}}
+    old["format"] = np.asarray("armstone.sim.trace/2")
+    old["meta"] = np.asarray(__import__("json").dumps(tr.meta, sort_keys=True))
+    del old["wall_time_s"]
+    np.savez(tmp_path / "v2.npz", **old)
+    v2 = SimTrace.load(tmp_path / "v2.npz")
+    np.testing.assert_array_equal(v2.solve_time_s, tr.solve_time_s)
+    assert v2.meta["wall_time_s"] == 1.5
 
 
 def test_wrong_shape_is_named():
@@ -116,7 +145,7 @@ def test_new_region_fields_round_trip_and_a_version_1_trace_reads_its_symmetric_
     np.testing.assert_array_equal(back.region_r_minus, tr.region_r_minus)
     np.testing.assert_array_equal(back.region_r_plus, tr.region_r_plus)
     assert not np.array_equal(back.region_r_minus, back.region_r_plus)
-    old = tr.to_arrays()
+    old = {**tr.to_arrays(), "solve_time_s": tr.solve_time_s}
     old["format"] = np.asarray("armstone.sim.trace/1")
     old["region_r"] = old.pop("region_r_minus")
     del old["region_r_plus"]

@@ -11,6 +11,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "evaluate"))
 from _evalpaths import executed_layer, infill_band  # noqa: E402
 
 from armstone.evaluate import EvaluationParams, ExecutedLayer, ReferencePath, evaluate_layer  # noqa: E402
+from armstone.evaluate.layer import WALL_CLOCK_METRICS  # noqa: E402
 from armstone.viz.report_data import LayerView, RunView, TaskView  # noqa: E402
 
 PARAMS = EvaluationParams(
@@ -26,20 +27,23 @@ def task_paths(n_layers: int = 2) -> list[dict[str, np.ndarray]]:
     return [infill_band(outline=OUTLINE, tilt_rad=0.3 * (-1) ** L, z_m=0.016 + 0.006 * L) for L in range(n_layers)]
 
 
-def run_view(mode: str, localisation: str, paths, *, lag_s: float, noise_m: float, seed: int, colour: str) -> RunView:
+def run_view(mode: str, localisation: str, paths, *, lag_s: float, noise_m: float, seed: int, colour: str,
+             solve_scale: float = 1.0) -> RunView:
+    """A run of ``paths``; ``solve_scale`` scales its (random) solve wall times, nothing else."""
     rng = np.random.default_rng(seed)
     layers = {}
     for L, p in enumerate(paths):
         arrays, _ = executed_layer(p, lag_s=lag_s, noise_m=noise_m, offset_m=(0.001, 0.0, -0.002), rng=rng,
                                    rate_hz=20.0)
         arrays["base_true"] = arrays["base_ref"] + rng.normal(0.0, 0.01, arrays["base_ref"].shape)
-        exe = ExecutedLayer(**arrays, solve_time_s=rng.uniform(0.005, 0.02, len(arrays["t_s"])),
+        exe = ExecutedLayer(**arrays, solve_time_s=solve_scale * rng.uniform(0.005, 0.02, len(arrays["t_s"])),
                             iterations=rng.integers(1, 4, len(arrays["t_s"])),
                             mpc_update=np.ones(len(arrays["t_s"]), bool))
         ev = evaluate_layer(ReferencePath(p["xyz"], p["s"], np.ones(len(p["s"]), bool)), exe, PARAMS)
         step = 10
+        walls = {k: ev.metrics.pop(k) for k in WALL_CLOCK_METRICS if k in ev.metrics}
         layers[L] = LayerView(
-            index=L, metrics=ev.metrics, eval_key=f"{'e' * 8}{seed:056d}", sim_key=f"{'s' * 8}{seed:056d}",
+            index=L, metrics=ev.metrics, timings=walls, eval_key=f"{'e' * 8}{seed:056d}", sim_key=f"{'s' * 8}{seed:056d}",
             status={"status": "complete"}, ee_t_s=ev.series["ee_t_s"], ee_err_m=ev.series["ee_err_m"],
             ref_xyz=ev.paired.ref_xyz, exec_xyz=ev.paired.exec_xyz, spacing_index=ev.spacing.index,
             spacing_exec_m=ev.spacing.exec_m, base_t_s=arrays["t_s"][::step], base_true=arrays["base_true"][::step],

@@ -16,7 +16,8 @@ def views():
     paths = task_paths(2)
     runs = [run_view("quadratic", "external", paths, lag_s=0.3, noise_m=0.0005, seed=1, colour="#0072B2"),
             run_view("hybrid", "external", paths, lag_s=0.2, noise_m=0.0005, seed=2, colour="#009E73")]
-    upstream = [UpstreamView("tcpp", "p" * 64, {"seed": 0}, {"layer0.plan_time_s": 1.5, "layer1.plan_time_s": 2.0})]
+    upstream = [UpstreamView("tcpp", "p" * 64, {"seed": 0}, {"layer0.nodes": 12.0},
+                             {"layer0.plan_time_s": 1.5, "layer1.plan_time_s": 2.0})]
     return runs, task_view(paths), upstream
 
 
@@ -68,6 +69,32 @@ def test_every_artifact_key_is_printed_in_full(built, views):
         for k in r.eval_keys + r.sim_keys:
             assert k in html
     assert task.key in html and upstream[0].key in html
+
+
+def test_wall_clock_times_change_only_the_timings_files(views, built, tmp_path):
+    """Two runs alike but for their solve and planning wall times: the same report.html and
+    results figures; the times, their figures and their numbers, are on timings.html."""
+    out, res = built
+    runs, task, upstream = views
+    paths = task_paths(2)
+    slower = [run_view("quadratic", "external", paths, lag_s=0.3, noise_m=0.0005, seed=1, colour="#0072B2",
+                       solve_scale=3.0),
+              run_view("hybrid", "external", paths, lag_s=0.2, noise_m=0.0005, seed=2, colour="#009E73",
+                       solve_scale=3.0)]
+    up = [UpstreamView("tcpp", "p" * 64, {"seed": 0}, {"layer0.nodes": 12.0},
+                       {"layer0.plan_time_s": 4.5, "layer1.plan_time_s": 1.0})]
+    again = build_report(slower, task, up, tmp_path, SETTINGS, {"dpi": 60})
+    assert again.html.read_bytes() == res.html.read_bytes()
+    assert again.figures == res.figures
+    for name in res.figures:
+        same = (out / name).read_bytes() == (tmp_path / name).read_bytes()
+        assert same != name.startswith("timings/"), name
+    assert again.timings_html.read_bytes() != res.timings_html.read_bytes()
+    page = res.timings_html.read_text()
+    m = runs[0].layers[0].timings
+    assert f"{m['solve_time_median_ms']:.2f}" in page and "plan_time_s" in page
+    assert f"{m['solve_time_median_ms']:.2f}" not in res.html.read_text() and 'href="timings.html"' in res.html.read_text()
+    assert "layer0.nodes" in res.html.read_text() and "plan_time_s" not in res.html.read_text()
 
 
 def test_the_same_views_give_the_same_bytes(views, built, tmp_path):
