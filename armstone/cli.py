@@ -232,8 +232,10 @@ def artifacts_gc(
 
     Nothing whose lock is held (a stage running now) or that belongs to a live process is removed.
     """
+    from armstone.pipeline.store_gc import collect
+
     s = _store(store)
-    items = s.gc(set() if everything else s.recorded_keys(), dry_run=dry_run)
+    items = collect(s, set() if everything else s.recorded_keys(), dry_run=dry_run)
     for it in items:
         if it.removed:
             typer.echo(("would remove " if dry_run else "removed ") + it.path)

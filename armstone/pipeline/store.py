@@ -60,30 +60,6 @@ def default_store_root(cwd: Path | None = None) -> Path:
     return Path(env) if env else (cwd or Path.cwd()) / ".armstone"
 
 
-def _pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:  # a zombie is dead: it holds nothing any more
-        return Path(f"/proc/{pid}/stat").read_text().split(") ", 1)[1][:1] != "Z"
-    except (OSError, IndexError):
-        return True
-
-
-def _pid_of(name: str) -> int:
-    """The pid in ``<key>.<pid>.<n>`` or ``.<unit>.tmp-<pid>``; -1 if none."""
-    if ".tmp-" in name:
-        tail = name.rsplit(".tmp-", 1)[1]
-        return int(tail) if tail.isdigit() else -1
-    parts = name.split(".")
-    return int(parts[1]) if len(parts) > 2 and parts[1].isdigit() else -1
-
-
 @contextlib.contextmanager
 def _os_errors(doing: str) -> Iterator[None]:
     """Turn an OSError into a :class:`StoreError` that says what was being done and what to do."""
@@ -105,15 +81,6 @@ class Staging:
 
     def abort(self) -> None:
         shutil.rmtree(self.dir, ignore_errors=True)
-
-
-@dataclass(frozen=True)
-class GcItem:
-    """One thing ``gc`` looked at: ``removed`` (or would be, in a dry run) or ``kept``, and why kept."""
-
-    path: str
-    removed: bool
-    why: str = ""
 
 
 class Store:
@@ -150,12 +117,14 @@ class Store:
                 return
             raise StoreError(describe_os_error(exc, f"opening the artifact store {root}")) from exc
 
-    def _writable(self, doing: str) -> None:
+    def writable(self, doing: str) -> None:
+        """Raise a StoreError saying the store cannot ``doing`` if it is read-only."""
         if self.read_only:
             raise StoreError(f"the artifact store {self.root} is read-only, so it cannot {doing}; use a writable "
                              "store with --store or ARMSTONE_STORE")
 
-    def _entries(self, sub: str) -> list[Path]:
+    def entries(self, sub: str) -> list[Path]:
+        """The entries of a store folder (``artifacts``, ``tmp``...), sorted; none if it is absent."""
         try:
             return sorted((self.root / sub).iterdir())
         except FileNotFoundError:
@@ -208,7 +177,7 @@ class Store:
         from armstone.pipeline.artifact import Unit, verify_unit
 
         out = []
-        for kdir in self._entries("units"):
+        for kdir in self.entries("units"):
             if not kdir.is_dir():
                 continue
             for udir in sorted(kdir.iterdir()):
@@ -246,16 +215,17 @@ class Store:
         if self.read_only:
             self.warn(f"artifact {key[:12]} stays in place: the store is read-only")
             return
-        self._discard(self.artifact_dir(key))
+        self.discard_dir(self.artifact_dir(key))
 
-    def _discard(self, d: Path) -> None:
+    def discard_dir(self, d: Path) -> None:
+        """Move a folder of the store to the trash, then delete it."""
         dest = self.root / "trash" / f"{d.name}.{os.getpid()}.{next(_counter)}"
         with contextlib.suppress(FileNotFoundError):
             os.rename(d, dest)
             shutil.rmtree(dest, ignore_errors=True)
 
     def keys(self) -> list[str]:
-        return [p.name for p in self._entries("artifacts") if (p / "manifest.json").is_file()]
+        return [p.name for p in self.entries("artifacts") if (p / "manifest.json").is_file()]
 
     def resolve_prefix(self, prefix: str) -> str:
         """The one key starting with ``prefix``."""
@@ -268,7 +238,7 @@ class Store:
     @contextlib.contextmanager
     def lock(self, key: str, on_wait: Callable[[str], None] | None = None) -> Iterator[None]:
         """Hold the key's lock; if another process holds it, say so through ``on_wait`` and wait."""
-        self._writable(f"lock {key[:12]}")
+        self.writable(f"lock {key[:12]}")
         path = self.root / "locks" / f"{key}.lock"
         with _os_errors(f"taking the lock {path}"):
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
@@ -317,11 +287,11 @@ class Store:
         is in use. Returns the store-relative paths removed.
         """
         units = self.root / "units" / key
-        for hold in [p for p in self._entries("tmp") if p.name.startswith(f"{key}.") and p.name.endswith(".units")]:
+        for hold in [p for p in self.entries("tmp") if p.name.startswith(f"{key}.") and p.name.endswith(".units")]:
             back = self._units_back(hold.with_name(hold.name.removesuffix(".units")), hold, units)
             if back:
                 self.warn(f"put back checkpoint(s) {', '.join(back)} of {key[:12]} that a killed commit had taken")
-        gone = [p for p in self._entries("tmp") if p.name.startswith(f"{key}.")]
+        gone = [p for p in self.entries("tmp") if p.name.startswith(f"{key}.")]
         if units.is_dir():
             gone += [p for p in sorted(units.iterdir()) if p.name.startswith(".") and ".tmp-" in p.name]
         for p in gone:
@@ -330,7 +300,7 @@ class Store:
 
     def units(self, key: str) -> Units:
         """Checkpoint units of the stage run that will produce ``key``."""
-        self._writable(f"checkpoint {key[:12]}")
+        self.writable(f"checkpoint {key[:12]}")
         with _os_errors(f"making the checkpoint folder of {key[:12]}"):
             return Units(self.root / "units" / key, warn=self.warn)
 
@@ -338,7 +308,7 @@ class Store:
         shutil.rmtree(self.root / "units" / key, ignore_errors=True)
 
     def begin(self, key: str) -> Staging:
-        self._writable(f"write {key[:12]}")
+        self.writable(f"write {key[:12]}")
         d = self.root / "tmp" / f"{key}.{os.getpid()}.{next(_counter)}"
         with _os_errors(f"making the staging folder {d}"):
             d.mkdir(parents=True)
@@ -381,7 +351,7 @@ class Store:
                 fsync_tree(d)
                 final = self.artifact_dir(staging.key)
                 if final.exists():
-                    self._discard(final)
+                    self.discard_dir(final)
                 os.rename(d, final)
                 fsync_tree(final.parent, files=False)
         except BaseException:
@@ -429,69 +399,6 @@ class Store:
             with contextlib.suppress(OSError, json.JSONDecodeError, KeyError, TypeError):
                 out.add(json.loads(p.read_text())["key"])
         return out
-
-    # ---- garbage collection ----------------------------------------------------------------
-    def gc(self, keep: set[str], dry_run: bool = False) -> list[GcItem]:
-        """Remove artifacts and checkpoints whose keys are not in ``keep``, dead staging, the trash.
-
-        Nothing whose key's lock is held (a stage writing it, its checkpoints, its staging) and
-        nothing named for a live process is touched: those come back as kept, with the reason.
-        """
-        self._writable("be cleaned")
-        items: list[GcItem] = []
-
-        def remove(p: Path) -> None:
-            if not dry_run:
-                if p.parent.name == "artifacts":
-                    self._discard(p)
-                else:
-                    shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
-
-        def under_lock(key: str, paths: list[Path], check_pid: bool) -> None:
-            if not paths:
-                return
-            with self.try_lock(key) as holder:
-                for p in paths:
-                    rel = p.relative_to(self.root).as_posix()
-                    pid = _pid_of(p.name) if check_pid else -1
-                    if holder is not None:
-                        items.append(GcItem(rel, False, f"in use: {holder} holds its lock"))
-                    elif pid > 0 and _pid_alive(pid):
-                        items.append(GcItem(rel, False, f"in use: process {pid} is alive"))
-                    else:
-                        remove(p)
-                        items.append(GcItem(rel, True))
-
-        by_key: dict[str, list[tuple[Path, bool]]] = {}
-        for sub in ("artifacts", "units"):
-            for p in self._entries(sub):
-                if p.name not in keep:
-                    by_key.setdefault(p.name, []).append((p, False))
-        for p in self._entries("tmp"):
-            key = p.name.split(".", 1)[0]
-            if _pid_of(p.name) < 0 or not key:  # not a staging folder (a probe file of a store open)
-                pid = int(p.name.rsplit("-", 1)[-1]) if p.name.rsplit("-", 1)[-1].isdigit() else -1
-                if not (pid > 0 and _pid_alive(pid)):
-                    remove(p)
-                    items.append(GcItem(p.relative_to(self.root).as_posix(), True))
-                continue
-            by_key.setdefault(key, []).append((p, True))
-        for key in sorted(by_key):
-            entries = by_key[key]
-            under_lock(key, [p for p, _ in entries if p.parent.name != "tmp"], check_pid=False)
-            under_lock(key, [p for p, is_tmp in entries if is_tmp], check_pid=True)
-        for p in self._entries("trash"):
-            rel = p.relative_to(self.root).as_posix()
-            pid = _pid_of(p.name)
-            if pid > 0 and _pid_alive(pid):
-                items.append(GcItem(rel, False, f"in use: process {pid} is removing it"))
-            else:
-                if not dry_run:
-                    shutil.rmtree(p, ignore_errors=True)
-                items.append(GcItem(rel, True))
-        if not dry_run:  # the size/mtime stamps of earlier versions are not used any more
-            shutil.rmtree(self.root / "stamps", ignore_errors=True)
-        return items
 
     def size_bytes(self, key: str) -> int:
         return sum(p.stat().st_size for p in self.artifact_dir(key).rglob("*") if p.is_file())

@@ -3,7 +3,6 @@ model it belongs to (stage configs and the plain pydantic models nested in them)
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 

@@ -14,6 +14,7 @@ import pytest
 from armstone.pipeline import store as store_mod
 from armstone.pipeline.errors import DamagedArtifact, StoreError
 from armstone.pipeline.store import Store
+from armstone.pipeline.store_gc import collect
 
 KEY = "ab" * 32
 
@@ -94,7 +95,7 @@ def test_gc_keeps_what_a_held_lock_or_a_live_pid_owns(tmp_path: Path) -> None:
         dead = store.root / "tmp" / f"{other}.999999999.0"
         dead.mkdir()
         with store.lock(KEY):
-            items = {it.path: it for it in store.gc(keep=set())}
+            items = {it.path: it for it in collect(store, keep=set())}
         assert not items[f"units/{KEY}"].removed and "holds its lock" in items[f"units/{KEY}"].why
         assert not items[f"tmp/{staging.dir.name}"].removed
         assert not items[f"tmp/{live.name}"].removed and f"process {sleeper.pid} is alive" in items[f"tmp/{live.name}"].why
@@ -103,7 +104,7 @@ def test_gc_keeps_what_a_held_lock_or_a_live_pid_owns(tmp_path: Path) -> None:
     finally:
         sleeper.kill()
         sleeper.wait()
-    items = {it.path: it for it in store.gc(keep=set())}
+    items = {it.path: it for it in collect(store, keep=set())}
     assert items[f"units/{KEY}"].removed and items[f"tmp/{live.name}"].removed
 
 
