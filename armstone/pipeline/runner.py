@@ -247,7 +247,8 @@ class Runner:
             d.reason = f"its artifact is damaged ({d.reason})"
         if self.store.read_only:
             raise StoreError(f"stage {st.name!r} has to run ({d.reason}), but the artifact store {self.store.root} "
-                             "is read-only; use a writable store with --store or ARMSTONE_STORE")
+                             f"is read-only ({self.store.read_only_why}); use a writable store with --store or "
+                             "ARMSTONE_STORE")
         self.reporter.info(f"  run     {st.name} ({st.kind}) {short}: {d.reason}")
 
         def waiting(holder: str) -> None:

@@ -18,8 +18,8 @@ Staging (``tmp/<key>.*``, ``units/<key>/.<unit>.tmp-*``) is only ever written un
 lock, so whoever holds the lock may remove what an earlier, failed writer left behind, and
 ``gc`` leaves alone anything whose lock is held.
 
-A store that cannot be written (a read-only mount, no permission) still serves everything that
-only reads; what would write says so with a :class:`StoreError`.
+A store that cannot be written (a read-only mount, no permission, a full disk) still serves
+everything that only reads; what would write says so with a :class:`StoreError`.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from armstone import __version__
 from armstone.pipeline.artifact import Artifact, ArtifactWriter, Units
 from armstone.pipeline.errors import StoreError
 from armstone.pipeline.fsutil import (
+    NO_SPACE,
     NO_WRITE,
     check_file,
     describe_os_error,
@@ -96,6 +97,7 @@ class Store:
         self.root = Path(root)
         self.warn = warn or (lambda msg: None)
         self.read_only = False
+        self.read_only_why = ""
         self._open()
 
     def _open(self) -> None:
@@ -110,18 +112,18 @@ class Store:
             os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
             probe.unlink()
         except OSError as exc:
-            if exc.errno in NO_WRITE and root.is_dir() and os.access(root, os.R_OK | os.X_OK):
-                self.read_only = True
-                self.warn(f"the artifact store {root} is read-only ({exc.strerror}): cached artifacts are used, "
-                          "nothing is recorded, and a stage that has to run stops")
+            if exc.errno in NO_WRITE | NO_SPACE and root.is_dir() and os.access(root, os.R_OK | os.X_OK):
+                self.read_only, self.read_only_why = True, str(exc.strerror)
+                self.warn(f"the artifact store {root} cannot be written ({exc.strerror}), so it is used read-only: "
+                          "cached artifacts are used, nothing is recorded, and a stage that has to run stops")
                 return
             raise StoreError(describe_os_error(exc, f"opening the artifact store {root}")) from exc
 
     def writable(self, doing: str) -> None:
         """Raise a StoreError saying the store cannot ``doing`` if it is read-only."""
         if self.read_only:
-            raise StoreError(f"the artifact store {self.root} is read-only, so it cannot {doing}; use a writable "
-                             "store with --store or ARMSTONE_STORE")
+            raise StoreError(f"the artifact store {self.root} is read-only ({self.read_only_why}), so it cannot "
+                             f"{doing}; use a writable store with --store or ARMSTONE_STORE")
 
     def entries(self, sub: str) -> list[Path]:
         """The entries of a store folder (``artifacts``, ``tmp``...), sorted; none if it is absent."""

@@ -81,7 +81,7 @@ def test_a_read_only_store_serves_every_read_and_refuses_writes_clearly(tmp_path
         warm = _run(["pipeline", "run", "demo"], proj, _no_permission_override)
         assert warm.returncode == 0, warm.stderr
         assert warm.stdout.count("cached  ") == 2
-        assert warm.stdout.count("warning: the artifact store") == 1 and "is read-only" in warm.stdout
+        assert warm.stdout.count("warning: the artifact store") == 1 and "so it is used read-only" in warm.stdout
         for args in (["pipeline", "status", "demo"], ["artifacts", "ls"], ["artifacts", "verify", "--all"],
                      ["report", "demo"]):
             r = _run(args, proj, _no_permission_override)
