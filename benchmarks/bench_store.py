@@ -102,7 +102,7 @@ def main() -> None:
             walls.append(time.perf_counter() - t0)
             cpus.append(time.thread_time() - c0)
         w, c = statistics.median(walls), statistics.median(cpus)
-        print(f"  {name:<18} wall {w:.4f} s ({size / 1e6 / w:7.0f} MB/s), cpu {c:.4f} s: "
+        print(f"  {name:<24} wall {w:.4f} s ({size / 1e6 / w:7.0f} MB/s), cpu {c:.4f} s: "
               f"{100 * w / wall:5.1f} % of the warm run's wall, {100 * c / cpu:5.1f} % of its cpu")
 
 
