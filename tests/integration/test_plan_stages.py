@@ -187,7 +187,12 @@ def test_same_seed_same_bytes_and_a_resumed_run_matches(upstream, tmp_path, monk
     monkeypatch.setattr(tcpp_stage, "_plan_job", real)
     b = run_stage(tcpp_stage.STAGE, {"seed": 4}, ins_b, tmp_path / "rb", store=store_b)
     assert b.manifest["resumed_units"] == ["layer0"]
-    assert "layer0.time_to_first_s" not in b.metrics and "layer1.time_to_first_s" in b.metrics
+    # the reused layer keeps its wall-clock figures (from its checkpoint), apart from the results
+    for L in (0, 1):
+        assert b.timings[f"layer{L}.time_to_first_s"] > 0 and f"layer{L}.time_to_first_s" in b.metrics
+    assert b.timings["planning_time_s"] == pytest.approx(
+        sum(v for k, v in b.timings.items() if k.endswith(".planning_time_s")))  # layers and transits
+    assert b.timings["planning_time_s"] > b.timings["layer0.planning_time_s"] + b.timings["layer1.planning_time_s"] - 1e-9
     assert a.key == b.key
     assert _files(a) == _files(b)
 
