@@ -9,7 +9,11 @@ task that this run does not simulate counts as printed exactly as planned.
 
 Files per layer ``L``: ``layer<L>/trace.npz`` (:class:`armstone.sim.SimTrace`, 100 Hz),
 ``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove),
-``layer<L>/commands.csv`` (the commanded velocities at 100 Hz). The robot senses and acts late
+``layer<L>/commands.csv`` (the commanded velocities at 100 Hz), and the wall-clock sidecar
+``layer<L>/timings.npz`` (each MPC solve's wall time): every other file is the same for the same
+config, whether the run was interrupted and resumed or not. Wall-clock metrics (solve times,
+wall and real-time factors, write times) are kept with each layer's checkpoint, so a resumed run
+reports them for the layers it reused. The robot senses and acts late
 (``delay:``, about 50-60 ms by default) and the MPC predicts over it (``mpc.delay_compensation``).
 A layer that diverges is a result, not a failure: it stops there, its files hold what it did up to
 then, its metrics say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and
@@ -279,15 +283,15 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         plant.close()
 
 
-def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> dict[str, float]:
-    """Write the layer's files into ``unit`` and compute its metrics (not committed here)."""
+def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> tuple[dict[str, float], dict[str, float]]:
+    """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     import numpy as np
 
     from armstone.sim.bead import DepositedBead
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.layer_log import LogRates
     from armstone.sim.timeline import rate_ticks
-    from armstone.sim.metrics import layer_metrics
+    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
     from armstone.sim.session import write_layer_files
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
@@ -300,6 +304,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
         log_path=unit.path("log.mcap") if lg.mcap else None,
         commands_path=unit.path("commands.csv") if lg.csv else None,
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
+        timings_path=unit.path("timings.npz"),
     )
     beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
     volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
@@ -307,14 +312,16 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
-    m.update(timings)
+    walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
+    walls.update(timings)
     written = sum(timings.values())
-    m["realtime_factor_with_files"] = trace.duration_s / (m["wall_s"] + written) if m["wall_s"] > 0 else float("nan")
+    walls["realtime_factor_with_files"] = (trace.duration_s / (walls["wall_s"] + written) if walls["wall_s"] > 0
+                                           else float("nan"))
     m["diverged"] = float(trace.meta.get("status") != "complete")
     if m["diverged"]:
         m["diverged_t_s"] = trace.duration_s
     m["loop_delay_arm_ms"], m["loop_delay_base_ms"] = _loop_delays_ms(trace.meta.get("delay_ticks", {}), trace.meta)
-    return {k: float(v) for k, v in m.items()}
+    return {k: float(v) for k, v in m.items()}, walls
 
 
 def _loop_delays_ms(ticks: dict, meta: dict) -> tuple[float, float]:
@@ -378,12 +385,13 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
                                     L, exc.t_s, exc.what)
                     bar.advance(max(float(refs[L].t_s[-1] - refs[L].t_s[0]) - exc.t_s, 0.0))
-                unit_metrics = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
-                unit.commit(metrics=unit_metrics)
+                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
+                unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(float(refs[L].t_s[-1] - refs[L].t_s[0]))
             beads[L] = DepositedBead.load(unit.path("bead.npz"))
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
+            ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
     return metrics
 
 
@@ -396,7 +404,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="3",
+    version="4",
     config=SimulateConfig,
     run=run,
     inputs={

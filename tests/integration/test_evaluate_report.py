@@ -99,7 +99,7 @@ def _simulate(ctx):
                   "delay_ticks": {"arm_measurement": 1, "base_measurement": 1, "compute": 3, "arm_actuation": 1,
                                   "base_actuation": 2}},
         )
-        trace.save(ctx.out.path(f"layer{L}/trace.npz"))
+        trace.save(ctx.out.path(f"layer{L}/trace.npz"), ctx.out.path(f"layer{L}/timings.npz"))
         DepositedBead.from_trace(trace).save(ctx.out.path(f"layer{L}/bead.npz"))
     return {"layers": float(len(cfg.layers))}
 
