@@ -8,7 +8,6 @@ each of its stages (``store`` for one that was already in the store).
 from __future__ import annotations
 
 import concurrent.futures as cf
-import multiprocessing
 import socket
 import time
 from datetime import datetime, timezone
@@ -16,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from armstone.errors import InputError
+from armstone.pipeline.executor import worker_pool
 from armstone.pipeline.progress import Reporter
 from armstone.pipeline.runner import pipeline_keys
 from armstone.pipeline.runs import default_runs_dir
@@ -39,7 +39,7 @@ class _LocalPool:
         self.tries: dict[str, int] = {}
 
     def _new(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return worker_pool(self.workers)  # its workers die with the sweep's driver
 
     def submit(self, req: dict[str, Any]) -> str:
         key = req["stage_key"]

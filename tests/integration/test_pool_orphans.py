@@ -103,3 +103,15 @@ def test_irm_pool_workers_die_with_a_killed_cli(tmp_path: Path) -> None:
         proc.kill()
         raise
     _kill_and_check(proc, kids)
+
+
+def test_sweep_pool_workers_die_with_a_killed_cli(tmp_path: Path) -> None:
+    pipe = "stages:\n  source:\n    uses: demo_source\n    config: {units: 1, map_delay_s: 120}\n"
+    proj = make_project(tmp_path, pipe)
+    proc = popen(["sweep", "demo", "--axis", "source.n=3,4", "--workers", "2"], proj)
+    try:
+        kids = _busy_workers(proc.pid, 2, timeout=60)
+    except BaseException:
+        proc.kill()
+        raise
+    _kill_and_check(proc, kids)
