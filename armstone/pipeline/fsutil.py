@@ -14,7 +14,7 @@ import errno
 import hashlib
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +31,17 @@ def _xxh3_128() -> Any:
 
 
 _HASHES: dict[str, Callable[[], Any]] = {"xxh3_128": _xxh3_128, "sha256": hashlib.sha256}
+
+
+def record_hash(record: Mapping[str, Any]) -> tuple[str, str] | None:
+    """The ``(algorithm, hex digest)`` a manifest's file record holds, or None."""
+    algorithm = next((a for a in _HASHES if a in record), None)
+    return None if algorithm is None else (algorithm, str(record[algorithm]))
+
+
+def new_hasher(algorithm: str) -> Any:
+    """A fresh incremental hasher (``update``, ``hexdigest``) of ``algorithm``."""
+    return _HASHES[algorithm]()
 
 
 def hash_file(path: Path, algorithm: str = CONTENT_HASH) -> str:
@@ -66,14 +77,15 @@ def check_file(path: Path, record: dict[str, Any], shown: str | None = None) -> 
         return f"{name} is not a file"
     if size != record.get("size"):
         return f"{name} has {size} bytes, the manifest says {record.get('size')}"
-    algorithm = next((a for a in _HASHES if a in record), None)
-    if algorithm is None:
+    known = record_hash(record)
+    if known is None:
         return f"{name} has no known checksum in its manifest"
+    algorithm, want = known
     try:
         digest = hash_file(path, algorithm)
     except OSError as exc:
         return f"{name} cannot be read: {exc.strerror}"
-    if digest != record[algorithm]:
+    if digest != want:
         return f"{name} fails its {algorithm} checksum"
     return None
 

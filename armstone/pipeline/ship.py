@@ -7,21 +7,20 @@ all (small files share a chunk, a large file spans many), so neither side ever h
 a chunk of it in memory.
 
 The receiving side writes the pieces into a staging directory of its store, hashes them as they
-come, and commits with the store's one rename only when every file has the size and sha256 its
+come, and commits with the store's one rename only when every file has the size and checksum its
 manifest gives. A transfer cut short, a piece out of order, a name the manifest does not list or
 one damaged byte raises :class:`ShipError` and leaves nothing in the store.
 """
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
 
 from armstone.pipeline.artifact import Artifact
 from armstone.pipeline.errors import StoreError
-from armstone.pipeline.fsutil import sha256_file
+from armstone.pipeline.fsutil import new_hasher, record_hash, sha256_file
 from armstone.pipeline.store import MANIFEST_SCHEMA, Staging, Store
 
 CHUNK_BYTES = 8 << 20  # chosen here: large enough that per-object costs vanish, small enough to stream
@@ -38,7 +37,7 @@ class ShipError(StoreError):
 
 
 def chunks(directory: Path, files: Mapping[str, Mapping[str, Any]], chunk_bytes: int = CHUNK_BYTES) -> Iterator[Chunk]:
-    """The files of an artifact (``name -> {size, sha256}``, read under ``directory``) as chunks.
+    """The files of an artifact (``name -> {size, <hash>}``, read under ``directory``) as chunks.
 
     Every file yields at least one piece, so an empty file arrives too.
     """
@@ -88,8 +87,11 @@ class _Receiver:
                     target = self.staging.writer.path(name)
                 except ValueError as exc:  # a name that leaves the artifact, or one the engine reserves
                     raise ShipError(f"{self._what()}: {exc}") from exc
+                known = record_hash(meta)
+                if known is None:
+                    raise ShipError(f"{self._what()}: {name} has no known checksum in its manifest")
                 f = self.handles[name] = target.open("wb")
-                self.hashes[name] = hashlib.sha256()
+                self.hashes[name] = new_hasher(known[0])
             f.write(data)
             self.hashes[name].update(data)
             self.got[name] = offset + len(data)
@@ -99,8 +101,9 @@ class _Receiver:
         for name, meta in self.files.items():
             if self.got.get(name) != meta["size"] or name not in self.hashes:
                 raise ShipError(f"{self._what()}: {name} arrived with {self.got.get(name, 0)} of {meta['size']} bytes")
-            if self.hashes[name].hexdigest() != meta["sha256"]:
-                raise ShipError(f"{self._what()}: {name} fails its sha256 checksum")
+            algorithm, want = record_hash(meta)
+            if self.hashes[name].hexdigest() != want:
+                raise ShipError(f"{self._what()}: {name} fails its {algorithm} checksum")
         fields = {k: v for k, v in self.manifest.items() if k not in _STORE_FIELDS}
         return store.commit(self.staging, None, fields)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from armstone.pipeline.ship import ShipError, chunks, file_manifest, receive
-from armstone.pipeline.store import Store
+from armstone.pipeline.store import MANIFEST_SCHEMA, Store
 
 
 def _artifact(store: Store, rng: np.random.Generator) -> tuple[dict, Path]:
@@ -100,7 +100,7 @@ def test_an_artifact_already_in_the_store_is_not_received_again(tmp_path: Path) 
 def test_a_manifest_naming_a_file_outside_the_artifact_is_refused(tmp_path: Path) -> None:
     dst = Store(tmp_path / "b")
     files = {"../../outside.bin": {"size": 1, "sha256": "0" * 64}}
-    man = {"schema": 1, "key": "e" * 64, "stage": "x", "name": "x", "config": {}, "inputs": {}, "files": files}
+    man = {"schema": MANIFEST_SCHEMA, "key": "e" * 64, "stage": "x", "name": "x", "config": {}, "inputs": {}, "files": files}
     with pytest.raises(ShipError, match="without '..'"):
         receive(dst, man, iter([[("../../outside.bin", 0, b"x")]]))
     assert not (tmp_path / "outside.bin").exists() and not dst.has("e" * 64)
