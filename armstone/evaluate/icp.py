@@ -156,6 +156,7 @@ def align_path_icp(
     relative_rmse: float = 1e-7,
     target_spacing_m: float = 5e-4,
     ref_keep_segment: np.ndarray | None = None,
+    threads: int = 1,
 ) -> IcpAlignment:
     """Point-to-point ICP of an executed path onto its reference, and the error after it.
 
@@ -176,14 +177,23 @@ def align_path_icp(
         The reference is densified to this spacing before matching, m.
     ref_keep_segment : array-like of bool, shape (m - 1,), optional
         Reference segments to densify (False across breaks in extrusion).
+    threads : int
+        open3d's CPU threads for the registration and the distances (its limit is restored after).
 
     Returns
     -------
     IcpAlignment
     """
-    from armstone.io.open3d_loader import import_open3d
+    from armstone.io.open3d_loader import import_open3d, open3d_threads
 
     o3d = import_open3d()
+    with open3d_threads(threads):
+        return _align(o3d, p_exec, p_ref, init, max_correspondence_m, max_iterations, relative_fitness, relative_rmse,
+                      target_spacing_m, ref_keep_segment)
+
+
+def _align(o3d, p_exec, p_ref, init, max_correspondence_m, max_iterations, relative_fitness, relative_rmse,
+           target_spacing_m, ref_keep_segment) -> IcpAlignment:
     reg = o3d.pipelines.registration
     p_exec = np.asarray(p_exec, dtype=np.float64)
     p_ref = np.asarray(p_ref, dtype=np.float64)

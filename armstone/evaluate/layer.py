@@ -106,6 +106,7 @@ class EvaluationParams:
     spacing_search_radius_m: float
     spacing_nominal_tolerance: float
     spacing_window: int
+    icp_threads: int = 1
 
 
 @dataclass(frozen=True)
@@ -254,6 +255,7 @@ def evaluate_layer(ref: ReferencePath, exe: ExecutedLayer, params: EvaluationPar
             relative_rmse=params.icp_relative_rmse,
             target_spacing_m=params.icp_target_spacing_m,
             ref_keep_segment=keep,
+            threads=params.icp_threads,
         )
         aligned_err = np.linalg.norm(icp.apply(paired.exec_xyz) - paired.ref_xyz, axis=1)
         tr = icp.shift_m

@@ -41,6 +41,10 @@ class IcpConfig(StageConfig):
     target_spacing_m: Metres = Field(
         0.0005, gt=0, description="the reference is densified to this spacing before matching, m (chosen here: "
         "a fifth of the 2.5 mm sampling of paper Sec. VI, so sampling adds < 0.25 mm to a distance)")
+    threads: int = Field(1, ge=1, description="open3d's CPU threads (oneAPI TBB) for the ICP, pinned for the run and restored "
+                         "after it (chosen here: on the shared 2-core machine open3d's default of one thread a core "
+                         "made ICP slower, 0.235 s against 0.123 s a layer with one, issue 16 and "
+                         "docs api-notes; one thread also sums in the same order on every machine)")
 
 
 class SpacingConfig(StageConfig):
@@ -225,7 +229,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     params = EvaluationParams(
         icp_init=cfg.icp.init, icp_max_correspondence_m=cfg.icp.max_correspondence_m,
         icp_max_iterations=cfg.icp.max_iterations, icp_relative_fitness=cfg.icp.relative_fitness,
-        icp_relative_rmse=cfg.icp.relative_rmse, icp_target_spacing_m=cfg.icp.target_spacing_m,
+        icp_relative_rmse=cfg.icp.relative_rmse, icp_target_spacing_m=cfg.icp.target_spacing_m, icp_threads=cfg.icp.threads,
         base_path_spacing_m=cfg.base_path_spacing_m,
         min_step_m=cfg.min_step_m, base_min_speed_mps=cfg.base_min_speed_mps,
         base_turn_quantile=cfg.base_turn_quantile, region_frame=frame, bead_width_m=task.bead_width_m,

@@ -107,3 +107,28 @@ def test_icp_recovers_an_offset_of_the_papers_bowtie_layer():
     # the alignment carries the executed path's centroid back onto the design's
     np.testing.assert_allclose(res.shift_m, ref.mean(axis=0) - exe.mean(axis=0), atol=2e-4)
     assert res.mean_m == pytest.approx(0.001 * np.sqrt(np.pi / 2), rel=0.1)
+
+
+def test_icp_runs_on_the_threads_it_is_given_and_restores_open3d_s_limit(bowtie, monkeypatch):
+    from armstone.io.open3d_loader import import_open3d
+
+    utility = import_open3d().utility
+    seen = []
+    reg = import_open3d().pipelines.registration
+    real_icp = reg.registration_icp
+
+    def spy(*a, **k):
+        seen.append(utility.get_max_threads())
+        return real_icp(*a, **k)
+
+    monkeypatch.setattr(reg, "registration_icp", spy)
+    rng = np.random.default_rng(4)
+    ref = bowtie["xyz"]
+    exe = ref + np.array([0.003, -0.002, 0.0]) + rng.normal(0.0, 0.0005, ref.shape)
+    utility.set_max_threads(2)
+    one = align_path_icp(exe, ref, threads=1)
+    two = align_path_icp(exe, ref, threads=2)
+    assert seen == [1, 2] and utility.get_max_threads() == 2
+    np.testing.assert_allclose(one.exec2ref, two.exec2ref, atol=1e-12)
+    with pytest.raises(ValueError, match="at least 1"):
+        align_path_icp(exe, ref, threads=0)
