@@ -43,7 +43,7 @@ from armstone.io.mcap_writer import (
 )
 from armstone.robot.rotations import matrix_from_quat_wxyz, quat_wxyz_from_matrix
 from armstone.sim.timeline import rate_ticks
-from armstone.sim.trace import SimTrace, wrap_angle
+from armstone.sim.trace import TIMING_META, SimTrace, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -163,7 +163,7 @@ def write_layer_log(
     t0 = int(t_ns_all[0]) if len(t) else 0
     with FoxgloveMcapWriter(path, compression=rates.compression) as w:
         w.metadata("armstone.layer", {"layer": trace.layer, "printed_as": trace.layer + 1,
-                                      **{k: v for k, v in sorted(trace.meta.items()) if k != "wall_time_s"}})
+                                      **{k: v for k, v in sorted(trace.meta.items()) if k not in TIMING_META}})
         scene = w.channel("/scene/reference", fs.SCENE_UPDATE)
         path_pts = _thin(np.asarray(print_path_xyz, dtype=float), rates.scene_point_spacing_m)
         base_pts = np.asarray(base_path_xyyaw, dtype=float)

@@ -16,7 +16,8 @@ The trace records the truth at the start of each tick with the command *sent* du
 The loop stops with :class:`~armstone.sim.errors.SimulationDiverged`, carrying the trace so far,
 when the input or the state is not finite, the controller raises, or the true end-effector error
 exceeds ``max_ee_error_m`` (the reference left the arm's reach, or the controller lost it).
-The solve times recorded are wall times on the machine running the simulation.
+The solve times recorded are wall times on the machine running the simulation; the trace's
+``meta["cpu_time_s"]`` is the CPU time the loop's thread used (what survives a loaded machine).
 """
 
 from __future__ import annotations
@@ -91,6 +92,9 @@ class _Record:
         self.waits: list[int] = []  # compute delay of each solve after the first, ticks
         self.meta = meta
         self.wall0 = time.perf_counter()
+        # CPU time of this thread: the loop runs on one thread (pybullet DIRECT and the MPC's
+        # kernels start none), so it is the layer's own, whatever else the machine runs.
+        self.cpu0 = time.thread_time()
 
     def trace(self, upto: int, status: str, message: str = "") -> SimTrace:
         # Barrier values are written on solve ticks; each tick shows its last solve's.
@@ -98,7 +102,7 @@ class _Record:
         if upto:
             self.barrier[:upto] = self.barrier[last]
         m = {**self.meta, "status": status, "message": message, "wall_time_s": time.perf_counter() - self.wall0,
-             "joint_limit_hits": self.limit_hits}
+             "cpu_time_s": time.thread_time() - self.cpu0, "joint_limit_hits": self.limit_hits}
         if self.waits and self.meta["delay_ticks"]["compute"] == "measured":
             m["compute_ticks_median"] = float(np.median(self.waits))
         sl, tl = slice(0, upto), self.tl

@@ -8,7 +8,9 @@ from armstone.sim.trace import SimTrace
 
 
 #: The keys of :func:`layer_metrics` that are wall-clock figures, not results of the simulation.
-WALL_CLOCK_METRICS = ("solve_time_median_ms", "solve_time_p99_ms", "wall_s", "realtime_factor")
+#: CPU times vary from run to run too, so they are kept with them (timings, not results).
+WALL_CLOCK_METRICS = ("solve_time_median_ms", "solve_time_p99_ms", "wall_s", "realtime_factor", "cpu_s",
+                      "realtime_factor_cpu")
 
 
 def layer_metrics(
@@ -23,7 +25,9 @@ def layer_metrics(
     when none do), in mm: ``ee_mean_mm``, ``ee_std_mm``, ``ee_max_mm``. ``outside_region_share`` is
     the share of samples whose true base is outside its feasible region on any axis (0 when no
     regions were given). ``solve_time_median_ms`` / ``_p99_ms`` are wall times of the MPC solves;
-    ``realtime_factor`` is simulated time over wall time. ``q_limit_margin_min_rad`` is the closest
+    ``realtime_factor`` is simulated time over wall time; ``cpu_s`` is the CPU time of the layer's
+    simulation (its thread, ``meta["cpu_time_s"]``) and ``realtime_factor_cpu`` simulated time over
+    it, which a loaded machine does not change much. ``q_limit_margin_min_rad`` is the closest
     any joint came to a limit (negative: crossed).
 
     Parameters
@@ -43,6 +47,7 @@ def layer_metrics(
     e = err[sel] * 1e3 if len(trace) else np.full(1, np.nan)  # an empty (failed at once) layer: NaN
     solves = trace.solve_time_s[trace.mpc_update & np.isfinite(trace.solve_time_s)]
     wall = float(trace.meta.get("wall_time_s", float("nan")))
+    cpu = float(trace.meta.get("cpu_time_s", float("nan")))
     margin = np.minimum(trace.q - q_lower, q_upper - trace.q) if len(trace) else np.full((1, 6), np.nan)
     out = {
         "ee_mean_mm": float(np.mean(e)),
@@ -55,6 +60,8 @@ def layer_metrics(
         "simulated_s": trace.duration_s,
         "wall_s": wall,
         "realtime_factor": trace.duration_s / wall if wall > 0 else float("nan"),
+        "cpu_s": cpu,
+        "realtime_factor_cpu": trace.duration_s / cpu if cpu > 0 else float("nan"),
         "q_limit_margin_min_rad": float(np.min(margin)),
         "joint_limit_hits": float(trace.meta.get("joint_limit_hits", 0)),
         "localisation_error_mean_m": float(np.mean(np.linalg.norm(trace.localisation_error()[:, :2], axis=1)))

@@ -5,7 +5,8 @@ localisation estimate), the commands sent, the references, and the solver's stat
 contract between the ``simulate`` stage and the ``evaluate`` and ``report`` stages: its fields and
 its file format (``trace.npz``, written by :meth:`SimTrace.save`) are kept stable.
 
-Wall-clock figures (each solve's ``solve_time_s``, ``meta["wall_time_s"]``) are not results: the
+Wall-clock figures (each solve's ``solve_time_s``, ``meta["wall_time_s"]`` and the CPU time
+``meta["cpu_time_s"]``, which varies from run to run as well) are not results: the
 trace file leaves them out, so it is the same for the same inputs, and they go to a separate
 timings file (``save(path, timings_path)``) that :meth:`SimTrace.load` reads back beside it.
 
@@ -31,6 +32,9 @@ _FORMAT_V1 = "armstone.sim.trace/1"
 TIMINGS_FORMAT = "armstone.sim.trace-timings/1"
 #: Array fields that hold wall-clock times, written to the timings file, never to the trace.
 WALL_CLOCK = ("solve_time_s",)
+#: ``meta`` entries that differ from run to run (wall and CPU time of the layer's simulation, s):
+#: kept in the timings file, never in the trace.
+TIMING_META = ("wall_time_s", "cpu_time_s")
 
 #: Array fields and their trailing shapes (``None`` is the barrier count, known per trace).
 _ARRAYS: dict[str, tuple[int | None, ...]] = {
@@ -107,8 +111,8 @@ class SimTrace:
         Solver iterations of the solve made at this sample; 0 where ``mpc_update`` is False.
     meta : dict
         JSON-able facts: ``mode``, ``localisation``, ``seed``, ``status`` (``"complete"`` or
-        ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` (wall-clock: from the timings
-        file), rates.
+        ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` and ``cpu_time_s`` (the
+        simulation's wall and CPU time, s: from the timings file), rates.
     """
 
     layer: int
@@ -202,15 +206,16 @@ class SimTrace:
         out = {name: np.asarray(getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
         out["layer"] = np.asarray(self.layer, dtype=np.int64)
         out["barrier_names"] = np.asarray(json.dumps(self.barrier_names))
-        meta = {k: v for k, v in self.meta.items() if k != "wall_time_s"}
+        meta = {k: v for k, v in self.meta.items() if k not in TIMING_META}
         out["meta"] = np.asarray(json.dumps(meta, sort_keys=True))
         out["format"] = np.asarray(FORMAT)
         return out
 
     def timing_arrays(self) -> dict[str, np.ndarray]:
-        """The wall-clock fields: each solve's time and the layer's wall time, s."""
+        """The wall-clock fields: each solve's time and the layer's wall and CPU time, s."""
         out = {name: np.asarray(getattr(self, name)) for name in WALL_CLOCK}
-        out["wall_time_s"] = np.asarray(float(self.meta.get("wall_time_s", np.nan)))
+        for key in TIMING_META:
+            out[key] = np.asarray(float(self.meta.get(key, np.nan)))
         out["format"] = np.asarray(TIMINGS_FORMAT)
         return out
 
@@ -261,8 +266,9 @@ class SimTrace:
                         raise ValueError(f"{timings_path}: expected format {TIMINGS_FORMAT!r}, got {str(tim['format'])!r}")
                     for name in WALL_CLOCK:
                         kwargs[name] = tim[name]
-                    if np.isfinite(tim["wall_time_s"]):
-                        kwargs["meta"]["wall_time_s"] = float(tim["wall_time_s"])
+                    for key in TIMING_META:
+                        if key in tim.files and np.isfinite(tim[key]):
+                            kwargs["meta"][key] = float(tim[key])
         return cls(**kwargs)
 
     @classmethod

@@ -17,6 +17,7 @@ def test_figures_match_their_definitions():
     off = rng.normal(size=(400, 3)) * 1e-3
     tr.ee_true[:, :3] = tr.ee_ref[:, :3] + off
     tr.meta["wall_time_s"] = 0.5
+    tr.meta["cpu_time_s"] = 0.25
     lo, hi = np.full(6, -10.0), np.full(6, 10.0)
     m = layer_metrics(tr, lo, hi, contact_counts=np.array([0, 0, 3, 0]))
     e = np.linalg.norm(off[50:], axis=1) * 1e3
@@ -27,5 +28,6 @@ def test_figures_match_their_definitions():
     assert m["solve_time_median_ms"] == pytest.approx(np.median(solves) * 1e3)
     assert m["solve_time_p99_ms"] == pytest.approx(np.percentile(solves, 99) * 1e3)
     assert m["realtime_factor"] == pytest.approx(tr.duration_s / 0.5)
+    assert m["cpu_s"] == 0.25 and m["realtime_factor_cpu"] == pytest.approx(tr.duration_s / 0.25)
     assert m["q_limit_margin_min_rad"] == pytest.approx(np.min(10.0 - np.abs(tr.q)))
     assert m["base_contact_share"] == 0.25 and m["base_contact_max_points"] == 3.0

@@ -54,15 +54,16 @@ def test_wall_clock_fields_go_to_the_timings_file_only(tmp_path):
     other = random_trace(np.random.default_rng(5))
     other.solve_time_s = np.where(other.mpc_update, 2 * other.solve_time_s + 1e-3, np.nan)
     other.meta["wall_time_s"] = 99.0
+    other.meta["cpu_time_s"] = 42.0
     a = tr.save(tmp_path / "a.npz", tmp_path / "ta.npz").read_bytes()
     b = other.save(tmp_path / "b.npz", tmp_path / "tb.npz").read_bytes()
     assert a == b
     assert (tmp_path / "ta.npz").read_bytes() != (tmp_path / "tb.npz").read_bytes()
     bare = SimTrace.load(tmp_path / "b.npz")
-    assert np.isnan(bare.solve_time_s).all() and "wall_time_s" not in bare.meta
+    assert np.isnan(bare.solve_time_s).all() and "wall_time_s" not in bare.meta and "cpu_time_s" not in bare.meta
     full = SimTrace.load(tmp_path / "b.npz", tmp_path / "tb.npz")
     np.testing.assert_array_equal(full.solve_time_s, other.solve_time_s)
-    assert full.meta["wall_time_s"] == 99.0
+    assert full.meta["wall_time_s"] == 99.0 and full.meta["cpu_time_s"] == 42.0
 
 
 def test_a_version_2_trace_reads_its_own_solve_times(tmp_path):
