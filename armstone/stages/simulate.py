@@ -22,7 +22,9 @@ report measure it; a pipeline that wants to fail on it says so (``require: ["lay
 
 from __future__ import annotations
 
-from typing import Literal
+import functools
+from dataclasses import dataclass
+from typing import Any, Literal
 
 from pydantic import Field
 
@@ -283,6 +285,30 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         plant.close()
 
 
+@dataclass(frozen=True)
+class _LayerJob:
+    """What a worker needs to simulate one layer (it pickles: a process pool or Ray runs it)."""
+
+    cfg: SimulateConfig
+    model: Any
+    ref: Any
+    settings: Any
+    region_frame: str
+
+
+def _simulate_layer(job: _LayerJob, on_progress=None):
+    """One layer's closed loop, anywhere: ``(trace, None)``, or ``(partial trace, (t_s, what))``
+    when it diverged (a result: the caller keeps it)."""
+    from armstone.sim.errors import SimulationDiverged
+
+    try:
+        return _simulate_one(job.cfg, job.model, job.ref, job.settings, job.region_frame, on_progress), None
+    except SimulationDiverged as exc:
+        if exc.trace is None:
+            raise
+        return exc.trace, (float(exc.t_s), str(exc.what))
+
+
 def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> tuple[dict[str, float], dict[str, float]]:
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     import numpy as np
@@ -343,7 +369,6 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     from armstone.errors import InputError
     from armstone.robot.model import RobotModel
     from armstone.sim.bead import DepositedBead
-    from armstone.sim.errors import SimulationDiverged
     from armstone.task.print_task import PrintTask
 
     cfg = ctx.config
@@ -369,26 +394,34 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                              f"two_sided", key="mpc.region_form")
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
-    total = sum(float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers)
-    with ctx.progress.task("simulated", total=total, unit="s") as bar:
+    span = {L: float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers}
+    todo = [L for L in layers if not ctx.units[f"layer{L}"].done]
+    jobs = [_LayerJob(cfg, model, refs[L], settings, region_frame) for L in todo]
+    with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar:
+        in_process = ctx.workers <= 1 or len(jobs) <= 1
+        if in_process:
+            # In this process, one layer after another: the bar follows each simulated second.
+            results = map(functools.partial(_simulate_layer, on_progress=bar.advance), jobs)
+        else:
+            # Each layer's simulation takes nothing from the others (its own plant, controller and
+            # random streams; earlier beads only enter its files and metrics): they run at once.
+            results = ctx.map(_simulate_layer, jobs)
         for L in layers:
             earlier = [beads.get(j) or _planned_bead(task.layers[j]) for j in range(L)]
             unit = ctx.units[f"layer{L}"]
             if not unit.done:
-                try:
-                    trace = _simulate_one(cfg, model, refs[L], settings, region_frame, bar.advance)
-                except SimulationDiverged as exc:
-                    if exc.trace is None:
-                        raise
-                    # Divergence is a result: the layer stops there, and what it did is kept and evaluated.
-                    trace = exc.trace
+                trace, diverged = next(results)  # in layer order: files and commits follow it
+                if diverged is not None:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
-                                    L, exc.t_s, exc.what)
-                    bar.advance(max(float(refs[L].t_s[-1] - refs[L].t_s[0]) - exc.t_s, 0.0))
+                                    L, diverged[0], diverged[1])
+                if not in_process:
+                    bar.advance(span[L])
+                elif diverged is not None:
+                    bar.advance(max(span[L] - diverged[0], 0.0))
                 unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
-                bar.advance(float(refs[L].t_s[-1] - refs[L].t_s[0]))
+                bar.advance(span[L])
             beads[L] = DepositedBead.load(unit.path("bead.npz"))
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
             ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})

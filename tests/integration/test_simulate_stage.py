@@ -179,9 +179,49 @@ def test_interrupted_run_resumes_to_the_same_bytes(tmp_path, store, monkeypatch)
     for L in (0, 1):
         a = SimTrace.load(full.path(f"layer{L}/trace.npz"), full.path(f"layer{L}/timings.npz"))
         assert np.isfinite(a.solve_time_s[a.mpc_update]).all() and a.meta["wall_time_s"] > 0
-    # the reused layer keeps its wall-clock figures in the resumed run's metrics
-    assert {"layer0.wall_s", "layer0.solve_time_median_ms", "layer1.wall_s"} <= set(resumed.timings)
+    # the reused layer keeps its wall-clock (and CPU) figures in the resumed run's metrics
+    assert {"layer0.wall_s", "layer0.solve_time_median_ms", "layer1.wall_s", "layer0.cpu_s",
+            "layer0.realtime_factor_cpu"} <= set(resumed.timings)
+    assert 0 < resumed.timings["layer0.cpu_s"] and resumed.timings["layer0.realtime_factor_cpu"] == pytest.approx(
+        resumed.metrics["layer0.simulated_s"] / resumed.timings["layer0.cpu_s"])
     assert all(np.isfinite(resumed.metrics[k]) for k in resumed.timings)
+
+
+@pytest.mark.slow
+def test_layers_in_parallel_give_the_serial_run_and_resume(tmp_path, store, monkeypatch):
+    """Two workers simulate the layers at once (a process pool): the same files, byte for byte,
+    and the same metrics as one after the other. A parallel run resuming an interrupted one
+    reuses its finished layer and matches too."""
+    import armstone.sim.session as session
+
+    inputs = _inputs(store)
+    serial = run_stage(_stage(), _config(), inputs, tmp_path / "a", store=Store(tmp_path / "serial"))
+    parallel = run_stage(_stage(), _config(), inputs, tmp_path / "b", store=Store(tmp_path / "parallel"), workers=2)
+    data = [f for f in serial.files() if not is_timing_file(f)]
+    assert parallel.files() == serial.files() and "layer1/log.mcap" in data
+    for name in data:
+        assert serial.path(name).read_bytes() == parallel.path(name).read_bytes(), name
+    def results(art):
+        return {k: v for k, v in art.metrics.items() if k not in art.timings}
+
+    assert results(parallel) == results(serial) and "layer1.ee_mean_mm" in results(serial)
+    assert {"layer0.cpu_s", "layer1.cpu_s"} <= set(parallel.timings)
+    # interrupted in layer 1 (one worker, in this process), resumed with two workers
+    real = session.simulate_print_layer
+
+    def interrupt_on_layer1(ref, *a, **k):
+        if ref.layer == 1:
+            raise KeyboardInterrupt
+        return real(ref, *a, **k)
+
+    monkeypatch.setattr(session, "simulate_print_layer", interrupt_on_layer1)
+    with pytest.raises(KeyboardInterrupt):
+        run_stage(_stage(), _config(), inputs, tmp_path / "c", store=store)
+    monkeypatch.setattr(session, "simulate_print_layer", real)
+    resumed = run_stage(_stage(), _config(), inputs, tmp_path / "c", store=store, workers=2)
+    assert resumed.manifest["resumed_units"] == ["layer0"]
+    for name in data:
+        assert serial.path(name).read_bytes() == resumed.path(name).read_bytes(), name
 
 
 @pytest.mark.slow
