@@ -227,6 +227,9 @@ def run_layer(
     pending: tuple[int, Policy] | None = None  # (tick it comes into force, policy)
     n_mb, n_mq, n_ab, n_aq = lat.base_measurement, lat.arm_measurement, lat.base_actuation, lat.arm_actuation
     u_zero = np.zeros(3 + nq)
+    # Per-tick glue in arrays made once: what the controller reads, what the subsystems hold.
+    x_read = np.empty(3 + nq)
+    u_held = np.empty(3 + nq)
     next_progress = progress_every_s
     done_s = 0.0
     times = t_grid.tolist()
@@ -238,13 +241,14 @@ def run_layer(
         rec.q[k] = state.q
         rec.ee[k] = state.ee
         # What the controller reads now: each source as old as its measurement delay.
-        x_read = np.concatenate([rec.base_est[max(k - n_mb, 0)], rec.q[max(k - n_mq, 0)]])
+        x_read[:3] = rec.base_est[max(k - n_mb, 0)]
+        x_read[3:] = rec.q[max(k - n_mq, 0)]
         if not isfinite(float(x_read.sum())):
             raise diverged(k, f"NaN or infinity in the state estimate x = {np.round(x_read, 4).tolist()}", k + 1)
         if policy is None:
-            policy = _solve(controller, rec, k, t, x_read, diverged)
+            policy = _solve(controller, rec, k, t, x_read.copy(), diverged)
         elif update[k] and pending is None:
-            new = _solve(controller, rec, k, t, x_read, diverged)
+            new = _solve(controller, rec, k, t, x_read.copy(), diverged)  # a controller may keep its x
             wait = ticks_of(float(rec.solve_time[k]), dt) if compute_from_solve_time else lat.compute
             pending = (k + wait, new)
             rec.waits.append(wait)
@@ -266,8 +270,9 @@ def run_layer(
         if n_ab == 0 and n_aq == 0:
             u_act = u
         else:
-            u_act = np.concatenate([(rec.u[k - n_ab] if k >= n_ab else u_zero)[:3],
-                                    (rec.u[k - n_aq] if k >= n_aq else u_zero)[3:]])
+            u_act = u_held
+            u_act[:3] = (rec.u[k - n_ab] if k >= n_ab else u_zero)[:3]
+            u_act[3:] = (rec.u[k - n_aq] if k >= n_aq else u_zero)[3:]
         state = plant.step(u_act)
         rec.limit_hits += state.limit_hit
         rec.base_vel[k] = state.base_vel

@@ -24,9 +24,10 @@ from typing import Any
 
 import numpy as np
 
-FORMAT = "armstone.sim.trace/3"
-#: Formats still read: /2 held the wall-clock fields itself; /1 also had one symmetric
-#: ``region_r`` (read as both bounds).
+FORMAT = "armstone.sim.trace/4"
+#: Formats still read: /3 stored every float as float64; /2 also held the wall-clock fields
+#: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
+_FORMAT_V3 = "armstone.sim.trace/3"
 _FORMAT_V2 = "armstone.sim.trace/2"
 _FORMAT_V1 = "armstone.sim.trace/1"
 TIMINGS_FORMAT = "armstone.sim.trace-timings/1"
@@ -35,6 +36,16 @@ WALL_CLOCK = ("solve_time_s",)
 #: ``meta`` entries that differ from run to run (wall and CPU time of the layer's simulation, s):
 #: kept in the timings file, never in the trace.
 TIMING_META = ("wall_time_s", "cpu_time_s")
+
+#: Fields stored as float32 (read back as float64). What the precision allows: they are poses,
+#: velocities, commands and barrier values within a few metres (or radians) of zero, where float32's
+#: 24-bit mantissa keeps 0.24 um (or 0.24 urad) below 4 m (rad), 1/4000 of the 1 mm the evaluation
+#: resolves and below the servo's 0.6 mrad tracking; the closed loop and the simulate metrics use
+#: the float64 arrays before they are written. Time ``t_s`` and arc length ``s_m`` stay float64:
+#: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
+#: Half the file: a bowtie layer's trace drops from 79 MB to about 40 MB.
+FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
+           "ee_ref", "ee_true", "barrier")
 
 #: Array fields and their trailing shapes (``None`` is the barrier count, known per trace).
 _ARRAYS: dict[str, tuple[int | None, ...]] = {
@@ -204,6 +215,8 @@ class SimTrace:
         """Every result field as a numpy array (meta and barrier names as JSON strings), without
         the wall-clock ones (:meth:`timing_arrays`)."""
         out = {name: np.asarray(getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
+        for name in FLOAT32:
+            out[name] = out[name].astype(np.float32)
         out["layer"] = np.asarray(self.layer, dtype=np.int64)
         out["barrier_names"] = np.asarray(json.dumps(self.barrier_names))
         meta = {k: v for k, v in self.meta.items() if k not in TIMING_META}
@@ -220,9 +233,9 @@ class SimTrace:
         return out
 
     def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
-        """Write ``trace.npz`` (uncompressed: a 28-minute layer is ~100 MB of float64; the
-        figures are read back often, written once), and the wall-clock fields to
-        ``timings_path`` (left out when it is None)."""
+        """Write ``trace.npz`` (uncompressed: the figures are read back often, written once; the
+        :data:`FLOAT32` fields in float32), and the wall-clock fields to ``timings_path`` (left
+        out when it is None)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
@@ -245,7 +258,7 @@ class SimTrace:
         """
         with np.load(Path(path), allow_pickle=False) as data:
             fmt = str(data["format"]) if "format" in data.files else None
-            if fmt not in (FORMAT, _FORMAT_V2, _FORMAT_V1):
+            if fmt not in (FORMAT, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
             if fmt == _FORMAT_V1:
                 kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS
@@ -256,10 +269,13 @@ class SimTrace:
             kwargs["layer"] = int(data["layer"])
             kwargs["barrier_names"] = json.loads(str(data["barrier_names"]))
             kwargs["meta"] = json.loads(str(data["meta"]))
+        for name in FLOAT32:
+            if name in kwargs:
+                kwargs[name] = np.asarray(kwargs[name], dtype=np.float64)
         n = len(kwargs["t_s"])
         for name in WALL_CLOCK:
             kwargs.setdefault(name, np.full(n, np.nan))
-        if fmt == FORMAT:
+        if fmt in (FORMAT, _FORMAT_V3):
             if timings_path is not None and Path(timings_path).is_file():
                 with np.load(Path(timings_path), allow_pickle=False) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:

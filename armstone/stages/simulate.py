@@ -15,7 +15,10 @@ config, whether the run was interrupted and resumed or not. Wall-clock metrics (
 wall and real-time factors, write times) are kept with each layer's checkpoint, so a resumed run
 reports them for the layers it reused. The robot senses and acts late
 (``delay:``, about 50-60 ms by default) and the MPC predicts over it (``mpc.delay_compensation``).
-A layer that diverges is a result, not a failure: it stops there, its files hold what it did up to
+The layers run at once on the engine's workers (``ctx.map``: each takes nothing from the others);
+their files are written and committed in layer order by this process, off the simulation's loop,
+which only fills preallocated arrays. Version 5: the trace's poses, commands and barriers are
+float32 (:data:`armstone.sim.trace.FLOAT32`). A layer that diverges is a result, not a failure: it stops there, its files hold what it did up to
 then, its metrics say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and
 report measure it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
 """
@@ -437,7 +440,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="4",
+    version="5",
     config=SimulateConfig,
     run=run,
     inputs={

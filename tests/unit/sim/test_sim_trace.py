@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armstone.sim.trace import SimTrace, wrap_angle
+from armstone.sim.trace import FLOAT32, SimTrace, wrap_angle
 
 
 def random_trace(rng: np.random.Generator, n: int = 50, nb: int = 2) -> SimTrace:
@@ -35,7 +35,8 @@ def test_save_load_round_trip(tmp_path):
         for name in SimTrace.field_names():
             a, b = getattr(tr, name), getattr(back, name)
             if isinstance(a, np.ndarray):
-                np.testing.assert_array_equal(a, b)
+                # poses, commands and barriers are stored as float32 and read back as float64
+                np.testing.assert_array_equal(a.astype(np.float32) if name in FLOAT32 else a, b)
                 assert a.dtype == b.dtype
             else:
                 assert a == b
@@ -76,6 +77,18 @@ def test_a_version_2_trace_reads_its_own_solve_times(tmp_path):
     v2 = SimTrace.load(tmp_path / "v2.npz")
     np.testing.assert_array_equal(v2.solve_time_s, tr.solve_time_s)
     assert v2.meta["wall_time_s"] == 1.5
+
+
+def test_float32_fields_keep_a_tenth_of_a_micrometre_and_a_version_3_trace_reads_in_full(tmp_path):
+    tr = random_trace(np.random.default_rng(7), n=200)
+    tr.ee_true[:, :3] += np.array([3.9, -3.9, 0.5])  # a few metres from the origin, as on a bowtie
+    back = SimTrace.load(tr.save(tmp_path / "t.npz"))
+    assert np.max(np.abs(back.ee_true[:, :3] - tr.ee_true[:, :3])) < 2.5e-7
+    np.testing.assert_array_equal(back.t_s, tr.t_s)  # time and arc length stay float64
+    old = {**tr.to_arrays(), "format": np.asarray("armstone.sim.trace/3")}
+    old.update({name: getattr(tr, name) for name in FLOAT32})  # /3 wrote float64
+    np.savez(tmp_path / "v3.npz", **old)
+    np.testing.assert_array_equal(SimTrace.load(tmp_path / "v3.npz").ee_true, tr.ee_true)
 
 
 def test_wrong_shape_is_named():
@@ -143,10 +156,10 @@ def test_new_region_fields_round_trip_and_a_version_1_trace_reads_its_symmetric_
     rng = np.random.default_rng(7)
     tr = random_trace(rng)
     back = SimTrace.load(tr.save(tmp_path / "t.npz"))
-    np.testing.assert_array_equal(back.region_r_minus, tr.region_r_minus)
-    np.testing.assert_array_equal(back.region_r_plus, tr.region_r_plus)
+    np.testing.assert_array_equal(back.region_r_minus, tr.region_r_minus.astype(np.float32))
+    np.testing.assert_array_equal(back.region_r_plus, tr.region_r_plus.astype(np.float32))
     assert not np.array_equal(back.region_r_minus, back.region_r_plus)
-    old = {**tr.to_arrays(), "solve_time_s": tr.solve_time_s}
+    old = {**tr.to_arrays(), "solve_time_s": tr.solve_time_s, "region_r_minus": tr.region_r_minus}
     old["format"] = np.asarray("armstone.sim.trace/1")
     old["region_r"] = old.pop("region_r_minus")
     del old["region_r_plus"]
