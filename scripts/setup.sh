@@ -29,3 +29,5 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     .venv/bin/python -m pip install -q --disable-pip-version-check -c requirements.lock -e '.[test]'
     echo "$want" > "$stamp"
 fi
+# Compile the MPC's numba kernels into their cache now (a few seconds), not in the first simulation.
+.venv/bin/python -m armstone.control.kernels

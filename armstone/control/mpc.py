@@ -23,7 +23,14 @@ import numpy as np
 from armstone.control.costs import CostEval, WholeBodyCost
 from armstone.control.dynamics import linearize, rollout
 from armstone.control.errors import ControlDiverged
-from armstone.control.gauss_newton import GNStep, GNSubproblem, SolveFailed, lapack_module, solve_banded
+from armstone.control.gauss_newton import (
+    GNStep,
+    GNSubproblem,
+    SolveFailed,
+    lapack_module,
+    solve_banded,
+    solve_banded_compiled,
+)
 from armstone.control.policy import Policy, SolveStats
 from armstone.control.reference import MPCReference
 from armstone.control.settings import MPCSettings, RobotLimits
@@ -43,9 +50,21 @@ class WholeBodyMPC:
     """
 
     def __init__(self, kinematics, limits: RobotLimits, settings: MPCSettings) -> None:
-        self.kin = kinematics
         self.limits = limits
         self.settings = settings
+        self._rollout, self._linearize = rollout, linearize
+        #: Seconds the compiled kernels took to compile or load from numba's cache (0 with numpy).
+        self.jit_time_s = 0.0
+        if settings.kernels == "numba":
+            from armstone.control import kernels
+            from armstone.robot.kinematics import WholeBodyKinematics
+
+            # Compile (or load) the kernels now, not inside the first (timed) update.
+            self.jit_time_s = kernels.warm_up()
+            if isinstance(kinematics, WholeBodyKinematics):  # other kinematics (a test's) are used as given
+                kinematics = kernels.CompiledKinematics(kinematics)
+            self._rollout, self._linearize = kernels.rollout, kernels.linearize
+        self.kin = kinematics
         self.cost = WholeBodyCost(kinematics, limits, settings)
         self.nx = 3 + limits.n_joints
         self.dts = settings.interval_lengths()
@@ -98,7 +117,7 @@ class WholeBodyMPC:
         t_nodes = t + self._offsets
         ref = reference.sample(t_nodes)
         U = self._warm_start(t_nodes)
-        X = rollout(x0, U, self.dts)
+        X = self._rollout(x0, U, self.dts)
         n_iter = s.reset_iterations if self._cold else s.update_iterations
         step: GNStep | None = None
         alpha = 0.0
@@ -106,7 +125,7 @@ class WholeBodyMPC:
         it = 0
         for it in range(1, n_iter + 1):
             quad, ev = self.cost.quadratize(X, U, ref, self.dts)
-            A, B, B_inv = linearize(X[:-1], U, self.dts)
+            A, B, B_inv = self._linearize(np.ascontiguousarray(X[:-1]), U, self.dts)
             sub = GNSubproblem(A, B, B_inv, quad.Q, quad.q, quad.R, quad.r)
             step = self._solve(t, sub)
             X, U, ev, alpha = self._line_search(t, x0, X, U, ev, step, ref, s.line_search or self._cold)
@@ -146,7 +165,7 @@ class WholeBodyMPC:
         s = self.settings
         try:
             if s.solver == "banded":
-                return solve_banded(sub)
+                return solve_banded_compiled(sub) if s.kernels == "numba" else solve_banded(sub)
             from armstone.control.reference_solvers import solve_qp, solve_riccati
 
             if s.solver == "riccati":
@@ -166,12 +185,12 @@ class WholeBodyMPC:
         full_U = U + step.du
         negligible = -step.model_change <= 1e-9 * (1.0 + abs(ev.total))
         if not search or negligible:
-            return rollout(x0, full_U, self.dts), full_U, ev, 1.0
+            return self._rollout(x0, full_U, self.dts), full_U, ev, 1.0
         alpha = 1.0
         best = (X, U, ev, 0.0)
         while alpha >= s.line_search_min_step:
             U_new = full_U if alpha == 1.0 else U + alpha * step.du
-            X_new = rollout(x0, U_new, self.dts)
+            X_new = self._rollout(x0, U_new, self.dts)
             ev_new = self.cost.evaluate(X_new, U_new, ref, self.dts)
             if np.isfinite(ev_new.total):
                 if ev_new.total <= ev.total + s.armijo_c * alpha * step.model_change:

@@ -14,6 +14,7 @@ import numpy as np
 
 BaseMode = Literal["quadratic", "barrier", "hybrid"]
 SolverName = Literal["banded", "riccati", "qp"]
+KernelsName = Literal["numba", "numpy"]
 RegionFrame = Literal["world", "reference"]
 RegionForm = Literal["two_sided", "abs"]
 DelayCompensation = Literal["none", "predict"]
@@ -57,6 +58,9 @@ class MPCSettings:
         Which solver takes the Gauss-Newton step (they solve the same subproblem).
     qp_backend : str
         qpsolvers backend for ``solver="qp"``.
+    kernels : {"numba", "numpy"}
+        Kinematics, rollout, linearisation and the banded solver's assembly and gains in compiled
+        kernels (:mod:`armstone.control.kernels`), or in numpy (the reference).
     update_iterations : int
         Gauss-Newton iterations per update (1 = real-time iteration).
     reset_iterations : int
@@ -98,6 +102,7 @@ class MPCSettings:
     region_form: RegionForm = "two_sided"
     solver: SolverName = "banded"
     qp_backend: str = "clarabel"
+    kernels: KernelsName = "numba"
     update_iterations: int = 1
     reset_iterations: int = 30
     line_search: bool = False
@@ -124,6 +129,8 @@ class MPCSettings:
             raise ValueError(f"unknown region_form {self.region_form!r}")
         if self.solver not in ("banded", "riccati", "qp"):
             raise ValueError(f"unknown solver {self.solver!r}")
+        if self.kernels not in ("numba", "numpy"):
+            raise ValueError(f"unknown kernels {self.kernels!r}")
         if self.delay_compensation not in ("none", "predict"):
             raise ValueError(f"unknown delay_compensation {self.delay_compensation!r}")
         if len(self.w_base) != 3:

@@ -76,6 +76,10 @@ class MPCConfig(BaseModel):
         "qpsolvers); all give the same step (chosen here: banded is the fastest, benchmarks/bench_mpc.py)",
     )
     qp_backend: str = Field("clarabel", description="qpsolvers backend when solver is 'qp' (the issue's default)")
+    kernels: Literal["numba", "numpy"] = Field(
+        "numba", description="kinematics, rollout, linearisation and the banded solver's assembly and gains in "
+        "compiled numba kernels, or in numpy (the tested reference; both agree to 1e-9) (chosen here: numba, "
+        "issue 16: an update's numpy call overhead was 82 % of its time, benchmarks/bench_mpc.py)")
     update_iterations: int = Field(
         1, ge=1, description="Gauss-Newton iterations per update (chosen here: 1, real-time iteration from the warm start)"
     )
@@ -154,6 +158,7 @@ class MPCConfig(BaseModel):
             region_form=self.region_form,
             solver=self.solver,
             qp_backend=self.qp_backend,
+            kernels=self.kernels,
             update_iterations=self.update_iterations,
             reset_iterations=self.reset_iterations,
             line_search=self.line_search,

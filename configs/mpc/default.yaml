@@ -29,6 +29,7 @@ region_frame: world          # r_x, r_y along world axes, as Eq. 7 and armstone.
 # solver: real-time iteration Gauss-Newton
 solver: banded               # banded | riccati | qp (all give the same step; banded is fastest)
 qp_backend: clarabel
+kernels: numba               # compiled kernels (numpy: the tested reference, same results to 1e-9)
 update_iterations: 1
 reset_iterations: 30
 line_search: false           # cold starts always search

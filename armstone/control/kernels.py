@@ -1,0 +1,332 @@
+"""Compiled kernels of the MPC update (numba, ``cache=True``): the same arithmetic as the numpy
+reference modules, one loop over the nodes instead of hundreds of small numpy calls.
+
+An update spent most of its time in numpy's call overhead (1.49 ms fixed against 11 us per node,
+issue 16): here the whole-body kinematics and Jacobians (:mod:`armstone.robot.kinematics`), the
+rollout and linearisation (:mod:`armstone.control.dynamics`), and the band assembly and feedback
+gains of the banded solver (:mod:`armstone.control.gauss_newton`) are each one compiled call.
+The numpy versions stay the reference: ``tests/unit/control/test_kernels.py`` holds both to
+1e-9 on random states.
+
+numba is imported here only, and this module only when the MPC's ``kernels`` setting is
+``"numba"``. ``cache=True`` keeps the machine code in ``__pycache__`` between processes; the
+first call of a fresh install compiles (:func:`warm_up`, run by the MPC's constructor and by
+``scripts/setup.sh``, keeps that out of the 30 Hz loop).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numba import njit
+
+_SMALL = 1e-4
+
+
+@njit(cache=True)
+def _sinc_half(a):
+    """``sin(a)/a`` and its derivative, series near 0 (as dynamics._sinc_half)."""
+    if abs(a) < _SMALL:
+        return 1.0 - a * a / 6.0, -a / 3.0
+    return math.sin(a) / a, (a * math.cos(a) - math.sin(a)) / (a * a)
+
+
+@njit(cache=True)
+def _sinc(a):
+    """``sin(a)/a`` as ``np.sinc(a / pi)`` (1 at 0)."""
+    if a == 0.0:
+        return 1.0
+    y = math.pi * (a * (1.0 / math.pi))
+    return math.sin(y) / y
+
+
+@njit(cache=True)
+def rollout(x0, U, dts):
+    """:func:`armstone.control.dynamics.rollout`: states (N + 1, nx) from ``x0`` holding ``U``."""
+    N, nx = U.shape
+    X = np.empty((N + 1, nx))
+    X[0] = x0
+    for j in range(2, nx):
+        acc = x0[j]
+        for k in range(N):
+            acc += U[k, j] * dts[k]
+            X[k + 1, j] = acc
+    px, py = x0[0], x0[1]
+    for k in range(N):
+        a = 0.5 * U[k, 2] * dts[k]
+        s = _sinc(a)
+        phi = X[k, 2] + a
+        c, si = math.cos(phi), math.sin(phi)
+        kk = dts[k] * s
+        px += kk * (c * U[k, 0] - si * U[k, 1])
+        py += kk * (si * U[k, 0] + c * U[k, 1])
+        X[k + 1, 0] = px
+        X[k + 1, 1] = py
+    return X
+
+
+@njit(cache=True)
+def linearize(X, U, dts):
+    """:func:`armstone.control.dynamics.linearize` on ``X`` (N, nx) (the interval starts)."""
+    N, nx = X.shape
+    A = np.zeros((N, nx, nx))
+    B = np.zeros((N, nx, nx))
+    Bi = np.zeros((N, nx, nx))
+    for k in range(N):
+        dt = dts[k]
+        a = 0.5 * U[k, 2] * dt
+        s, ds = _sinc_half(a)
+        phi = X[k, 2] + a
+        c, si = math.cos(phi), math.sin(phi)
+        vx, vy = U[k, 0], U[k, 1]
+        rv0, rv1 = c * vx - si * vy, si * vx + c * vy
+        rj0, rj1 = -si * vx - c * vy, c * vx - si * vy
+        for i in range(nx):
+            A[k, i, i] = 1.0
+        A[k, 0, 2] = (dt * s) * rj0
+        A[k, 1, 2] = (dt * s) * rj1
+        kk = dt * s
+        B[k, 0, 0], B[k, 0, 1] = kk * c, -kk * si
+        B[k, 1, 0], B[k, 1, 1] = kk * si, kk * c
+        h = 0.5 * dt * dt
+        B[k, 0, 2] = h * (ds * rv0 + s * rj0)
+        B[k, 1, 2] = h * (ds * rv1 + s * rj1)
+        for i in range(2, nx):
+            B[k, i, i] = dt
+            Bi[k, i, i] = 1.0 / dt
+        ik = 1.0 / kk
+        Bi[k, 0, 0], Bi[k, 0, 1] = ik * c, ik * si
+        Bi[k, 1, 0], Bi[k, 1, 1] = -ik * si, ik * c
+        Bi[k, 0, 2] = -(Bi[k, 0, 0] * B[k, 0, 2] + Bi[k, 0, 1] * B[k, 1, 2]) / dt
+        Bi[k, 1, 2] = -(Bi[k, 1, 0] * B[k, 0, 2] + Bi[k, 1, 1] * B[k, 1, 2]) / dt
+    return A, B, Bi
+
+
+@njit(cache=True)
+def world2nozzle_jacobian(base, q, o, Ro, tip_p, tip_R, b2a_R, b2a_p):
+    """:meth:`armstone.robot.kinematics.WholeBodyKinematics.world2nozzle_jacobian` for a chain
+    whose joint frames have their axis on z (``ArmKinematics._prepare``'s ``_o``, ``_Ro``).
+
+    Returns ``T`` (m, 4, 4) and ``J`` (m, 6, 3 + n).
+    """
+    m, n = q.shape
+    T = np.zeros((m, 4, 4))
+    J = np.zeros((m, 6, 3 + n))
+    R = np.empty((3, 3))
+    Rp = np.empty((3, 3))
+    p = np.empty(3)
+    z = np.empty((n, 3))
+    pj = np.empty((n, 3))
+    for k in range(m):
+        # the arm chain (arm frame)
+        for i in range(n):
+            if i == 0:
+                for a in range(3):
+                    p[a] = o[0, a]
+                    for b in range(3):
+                        Rp[a, b] = Ro[0, a, b]
+            else:
+                for a in range(3):
+                    p[a] += R[a, 0] * o[i, 0] + R[a, 1] * o[i, 1] + R[a, 2] * o[i, 2]
+                for a in range(3):
+                    for b in range(3):
+                        Rp[a, b] = R[a, 0] * Ro[i, 0, b] + R[a, 1] * Ro[i, 1, b] + R[a, 2] * Ro[i, 2, b]
+            ci, si = math.cos(q[k, i]), math.sin(q[k, i])
+            for a in range(3):
+                R[a, 0] = ci * Rp[a, 0] + si * Rp[a, 1]
+                R[a, 1] = ci * Rp[a, 1] - si * Rp[a, 0]
+                R[a, 2] = Rp[a, 2]
+                z[i, a] = Rp[a, 2]
+                pj[i, a] = p[a]
+        pt = np.empty(3)
+        Rt = np.empty((3, 3))
+        for a in range(3):
+            pt[a] = p[a] + R[a, 0] * tip_p[0] + R[a, 1] * tip_p[1] + R[a, 2] * tip_p[2]
+            for b in range(3):
+                Rt[a, b] = R[a, 0] * tip_R[0, b] + R[a, 1] * tip_R[1, b] + R[a, 2] * tip_R[2, b]
+        # world2arm
+        cy, sy = math.cos(base[k, 2]), math.sin(base[k, 2])
+        Wr = np.empty((3, 3))
+        Wp = np.empty(3)
+        for b in range(3):
+            Wr[0, b] = cy * b2a_R[0, b] - sy * b2a_R[1, b]
+            Wr[1, b] = sy * b2a_R[0, b] + cy * b2a_R[1, b]
+            Wr[2, b] = b2a_R[2, b]
+        Wp[0] = cy * b2a_p[0] - sy * b2a_p[1] + base[k, 0]
+        Wp[1] = sy * b2a_p[0] + cy * b2a_p[1] + base[k, 1]
+        Wp[2] = b2a_p[2]
+        for a in range(3):
+            for b in range(3):
+                T[k, a, b] = Wr[a, 0] * Rt[0, b] + Wr[a, 1] * Rt[1, b] + Wr[a, 2] * Rt[2, b]
+            T[k, a, 3] = Wr[a, 0] * pt[0] + Wr[a, 1] * pt[1] + Wr[a, 2] * pt[2] + Wp[a]
+        T[k, 3, 3] = 1.0
+        J[k, 0, 0] = 1.0
+        J[k, 1, 1] = 1.0
+        J[k, 0, 2] = -(T[k, 1, 3] - base[k, 1])
+        J[k, 1, 2] = T[k, 0, 3] - base[k, 0]
+        J[k, 5, 2] = 1.0
+        for i in range(n):
+            r0, r1, r2 = pt[0] - pj[i, 0], pt[1] - pj[i, 1], pt[2] - pj[i, 2]
+            z0, z1, z2 = z[i, 0], z[i, 1], z[i, 2]
+            v0, v1, v2 = z1 * r2 - z2 * r1, z2 * r0 - z0 * r2, z0 * r1 - z1 * r0
+            for a in range(3):
+                J[k, a, 3 + i] = Wr[a, 0] * v0 + Wr[a, 1] * v1 + Wr[a, 2] * v2
+                J[k, 3 + a, 3 + i] = Wr[a, 0] * z0 + Wr[a, 1] * z1 + Wr[a, 2] * z2
+    return T, J
+
+
+@njit(cache=True)
+def band_assemble(A, M, R, Q, q, r):
+    """The reversed block-tridiagonal Hessian in LAPACK's lower band ``ab`` (2 nx, N nx), the
+    reversed gradient ``g_rev`` and ``W A`` (:func:`armstone.control.gauss_newton.solve_banded`)."""
+    N, nx, _ = A.shape
+    W = np.empty((N, nx, nx))
+    WA = np.empty((N, nx, nx))
+    Mr = np.empty((N, nx))
+    RM = np.empty((nx, nx))
+    for k in range(N):
+        for i in range(nx):
+            for j in range(nx):
+                acc = 0.0
+                for l in range(nx):
+                    acc += R[k, i, l] * M[k, l, j]
+                RM[i, j] = acc
+        for i in range(nx):
+            for j in range(nx):
+                acc = 0.0
+                for l in range(nx):
+                    acc += M[k, l, i] * RM[l, j]
+                W[k, i, j] = acc
+        for i in range(nx):
+            for j in range(nx):
+                acc = 0.0
+                for l in range(nx):
+                    acc += W[k, i, l] * A[k, l, j]
+                WA[k, i, j] = acc
+        for i in range(nx):
+            acc = 0.0
+            for l in range(nx):
+                acc += M[k, l, i] * r[k, l]
+            Mr[k, i] = acc
+    ab = np.zeros((2 * nx, N * nx))
+    g_rev = np.empty(N * nx)
+    for k in range(N):
+        jb = N - 1 - k  # reversed block index of node k + 1
+        for i in range(nx):
+            gi = q[k, i] + Mr[k, i]
+            if k < N - 1:
+                for l in range(nx):
+                    gi -= A[k + 1, l, i] * Mr[k + 1, l]
+            g_rev[jb * nx + i] = gi
+        for c in range(nx):
+            for rr in range(c, nx):
+                h = Q[k, rr, c] + W[k, rr, c]
+                if k < N - 1:
+                    for l in range(nx):
+                        h += A[k + 1, l, rr] * WA[k + 1, l, c]
+                ab[rr - c, jb * nx + c] = h
+        if k >= 1:
+            # off-diagonal block (jb + 1, jb) of the reversed order: -(W_k A_k)^T
+            for rr in range(nx):
+                for c in range(nx):
+                    ab[nx + rr - c, jb * nx + c] = -WA[k, c, rr]
+    return ab, g_rev, WA
+
+
+@njit(cache=True)
+def band_step(cfac, sol, A, M, WA):
+    """``dx``, ``du`` and the gains ``K = M (S^-1 W A - A)`` from the banded factor's diagonal
+    blocks ``S = L L^T`` (:func:`armstone.control.gauss_newton.solve_banded`)."""
+    N, nx, _ = A.shape
+    dx = np.zeros((N + 1, nx))
+    for k in range(N):
+        jb = N - 1 - k
+        for i in range(nx):
+            dx[k + 1, i] = sol[jb * nx + i]
+    du = np.empty((N, nx))
+    e = np.empty(nx)
+    for k in range(N):
+        for i in range(nx):
+            acc = dx[k + 1, i]
+            for l in range(nx):
+                acc -= A[k, i, l] * dx[k, l]
+            e[i] = acc
+        for i in range(nx):
+            acc = 0.0
+            for l in range(nx):
+                acc += M[k, i, l] * e[l]
+            du[k, i] = acc
+    K = np.empty((N, nx, nx))
+    L = np.zeros((nx, nx))
+    Y = np.empty((nx, nx))
+    for k in range(N):
+        jb = N - 1 - k
+        for c in range(nx):
+            for rr in range(c, nx):
+                L[rr, c] = cfac[rr - c, jb * nx + c]
+        # S^-1 WA by forward then backward substitution with L
+        for j in range(nx):
+            for i in range(nx):
+                acc = WA[k, i, j]
+                for l in range(i):
+                    acc -= L[i, l] * Y[l, j]
+                Y[i, j] = acc / L[i, i]
+            for i in range(nx - 1, -1, -1):
+                acc = Y[i, j]
+                for l in range(i + 1, nx):
+                    acc -= L[l, i] * Y[l, j]
+                Y[i, j] = acc / L[i, i]
+        for i in range(nx):
+            for j in range(nx):
+                Y[i, j] -= A[k, i, j]
+        for i in range(nx):
+            for j in range(nx):
+                acc = 0.0
+                for l in range(nx):
+                    acc += M[k, i, l] * Y[l, j]
+                K[k, i, j] = acc
+    return dx, du, K
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) every kernel on tiny inputs; the seconds it took."""
+    t0 = time.perf_counter()
+    nx, N, n = 9, 3, 6
+    x0 = np.zeros(nx)
+    U = np.full((N, nx), 0.01)
+    dts = np.full(N, 0.05)
+    X = rollout(x0, U, dts)
+    A, B, Bi = linearize(X[:-1], U, dts)
+    eye = np.broadcast_to(np.eye(nx), (N, nx, nx)).copy()
+    world2nozzle_jacobian(X[:, :3].copy(), X[:, 3:].copy(), np.zeros((n, 3)), np.broadcast_to(np.eye(3), (n, 3, 3)).copy(),
+                          np.zeros(3), np.eye(3), np.eye(3), np.zeros(3))
+    ab, g, WA = band_assemble(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
+    band_step(ab, g, A, Bi, WA)
+    return time.perf_counter() - t0
+
+
+class CompiledKinematics:
+    """:class:`armstone.robot.kinematics.WholeBodyKinematics` through :func:`world2nozzle_jacobian`
+    (the same chain constants, the same results to rounding)."""
+
+    def __init__(self, kinematics) -> None:
+        arm = kinematics.arm
+        self.n = arm.n
+        self._args = (np.ascontiguousarray(arm._o), np.ascontiguousarray(arm._Ro), np.ascontiguousarray(arm._tip_p),
+                      np.ascontiguousarray(arm._tip_R), np.ascontiguousarray(kinematics.base2arm[:3, :3]),
+                      np.ascontiguousarray(kinematics.base2arm[:3, 3]))
+
+    def world2nozzle_jacobian(self, base_xyyaw: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Poses (m, 4, 4) and Jacobians (m, 6, 3 + n) of ``base_xyyaw`` (m, 3), ``q`` (m, n)."""
+        return world2nozzle_jacobian(np.ascontiguousarray(base_xyyaw, dtype=np.float64),
+                                     np.ascontiguousarray(q, dtype=np.float64), *self._args)
+
+    def world2nozzle(self, base_xyyaw: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Poses only, (m, 4, 4)."""
+        return self.world2nozzle_jacobian(base_xyyaw, q)[0]
+
+
+if __name__ == "__main__":  # scripts/setup.sh: compile into numba's cache
+    print(f"armstone.control.kernels: compiled or loaded in {warm_up():.2f} s")

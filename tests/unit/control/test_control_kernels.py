@@ -1,0 +1,87 @@
+"""The compiled kernels against their numpy references, to 1e-9 on random states (issue 16)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from armstone.control import kernels
+from armstone.control.dynamics import linearize, rollout
+from armstone.control.gauss_newton import GNSubproblem, solve_banded, solve_banded_compiled
+
+
+def _random_plan(rng, N=12, nx=9):
+    x0 = np.concatenate([rng.uniform(-3, 3, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-2, 2, nx - 3)])
+    U = rng.normal(scale=[0.05, 0.05, 0.3] + [0.5] * (nx - 3), size=(N, nx))
+    U[rng.random(N) < 0.3, 2] = 0.0  # omega = 0 exactly: the series branch
+    dts = rng.uniform(0.01, 0.2, N)
+    return x0, U, dts
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_rollout_and_linearisation_agree_with_numpy(seed):
+    rng = np.random.default_rng(seed)
+    x0, U, dts = _random_plan(rng)
+    X = rollout(x0, U, dts)
+    np.testing.assert_allclose(kernels.rollout(x0, U, dts), X, rtol=0, atol=1e-9)
+    for a, b in zip(kernels.linearize(np.ascontiguousarray(X[:-1]), U, dts), linearize(X[:-1], U, dts)):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_whole_body_kinematics_agree_with_numpy(kin, limits, seed):
+    rng = np.random.default_rng(seed)
+    m = 40
+    base = np.column_stack([rng.uniform(-3, 3, (m, 2)), rng.uniform(-np.pi, np.pi, m)])
+    q = rng.uniform(limits.q_lower, limits.q_upper, (m, len(limits.q_lower)))
+    T0, J0 = kin.world2nozzle_jacobian(base, q)
+    T1, J1 = kernels.CompiledKinematics(kin).world2nozzle_jacobian(base, q)
+    np.testing.assert_allclose(T1, T0, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(J1, J0, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_banded_assembly_and_gains_agree_with_numpy(seed):
+    rng = np.random.default_rng(seed)
+    x0, U, dts = _random_plan(rng)
+    X = rollout(x0, U, dts)
+    A, B, B_inv = linearize(X[:-1], U, dts)
+    N, nx = U.shape
+    G = rng.normal(size=(N, nx, nx))
+    Q = G @ np.swapaxes(G, 1, 2) + 0.1 * np.eye(nx)
+    R = np.zeros((N, nx, nx))
+    R[:, range(nx), range(nx)] = rng.uniform(0.01, 2.0, (N, nx))
+    sub = GNSubproblem(A, B, B_inv, Q, rng.normal(size=(N, nx)), R, rng.normal(size=(N, nx)))
+    ref, got = solve_banded(sub), solve_banded_compiled(sub)
+    scale = max(1.0, float(np.max(np.abs(ref.K))))
+    for name in ("dx", "du"):
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(got.K, ref.K, rtol=0, atol=1e-9 * scale)
+    assert got.model_change == pytest.approx(ref.model_change, rel=1e-9)
+
+
+def test_an_mpc_update_agrees_with_the_numpy_one(robot, kin, limits):
+    """A cold start (30 Gauss-Newton iterations) and warm updates: the same plan and gains."""
+    from dataclasses import replace
+
+    from armstone.control.mpc import WholeBodyMPC
+    from armstone.control.reference import MPCReference
+    from conftest import settings_for
+
+    t = np.linspace(0.0, 4.0, 81)
+    xyz = np.column_stack([0.9 + 0.02 * np.sin(t), 0.03 * t, np.full(len(t), 0.02)])
+    quat = np.tile([0.0, 1.0, 0.0, 0.0], (len(t), 1))
+    base = np.column_stack([0.03 * t, 0.03 * t, np.zeros(len(t))])
+    ref = MPCReference.from_arrays(t, xyz, quat, t, base, t, regions_r_minus=np.full((len(t), 3), 0.1),
+                                   regions_r_plus=np.full((len(t), 3), 0.1))
+    s = settings_for("hybrid")
+    fast = WholeBodyMPC(kin, limits, replace(s, kernels="numba"))
+    slow = WholeBodyMPC(kin, limits, replace(s, kernels="numpy"))
+    assert fast.jit_time_s > 0 and slow.jit_time_s == 0
+    x = np.concatenate([base[0], robot.q_home])
+    for k in range(4):
+        a, b = fast.update(0.1 * k, x, ref), slow.update(0.1 * k, x, ref)
+        np.testing.assert_allclose(a.x_nom, b.x_nom, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.u_ff, b.u_ff, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.K, b.K, rtol=0, atol=1e-9 * max(1.0, float(np.max(np.abs(b.K)))))
+        x = b.nominal_state(0.1 * k + 0.1)  # the next reading: on the plan
