@@ -45,6 +45,10 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def _c(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 @dataclass
 class CostEval:
     """The cost of one trajectory.
@@ -115,6 +119,12 @@ class WholeBodyCost:
         self._zv_off = np.concatenate([limits.qd_max, limits.qd_max])
         sig = settings.region_sigma
         self._two_sided_dz = np.array([-sig] * 3 + [sig] * 3)
+        #: The compiled kernel of :meth:`_run` (armstone.control.kernels.cost_model), or None.
+        self._kernel = None
+        if settings.kernels == "numba":
+            from armstone.control.kernels import cost_model
+
+            self._kernel = cost_model
 
     def _check_ref(self, ref: ReferenceSample) -> None:
         if self.s.uses_base_quadratic and ref.base_xyyaw is None:
@@ -163,10 +173,39 @@ class WholeBodyCost:
         ev, quad = self._run(X, U, ref, dts, T, J)
         return quad, ev
 
+    def _run_compiled(self, X, U, ref: ReferenceSample, dts, T, J):
+        """:meth:`WholeBodyCost._run` through the compiled kernel: the same values to rounding."""
+        s, lim = self.s, self.limits
+        model = J is not None
+        quadratic, regions = s.uses_base_quadratic, s.uses_base_regions
+        m = X.shape[0]
+        zeros = np.zeros((m, 3))
+        base = _c(ref.base_xyyaw) if (quadratic or regions) else zeros
+        r_lo = _c(ref.regions_r_minus) if regions else zeros
+        r_hi = _c(ref.regions_r_plus) if regions else zeros
+        sums, ee_err, tilt, n0, Q, g, R, r = self._kernel(
+            _c(X), _c(U), _c(dts), _c(T), _c(J) if model else np.zeros((1, 6, self.nx)), _c(ref.ee_xyz_m), _c(ref.ee_R),
+            base, r_lo, r_hi, self.w_res, self.w_base, self.r_diag, _c(lim.q_lower), _c(lim.q_upper), _c(lim.qd_max),
+            float(s.barrier_mu), float(s.barrier_delta), float(s.region_sigma), bool(quadratic), bool(regions),
+            s.region_form == "abs", ref.region_frame == "reference", bool(model))
+        node0: dict[str, float] = {}
+        if regions:
+            node0["base_region"], node0["base_region_margin"] = float(n0[0]), float(n0[1])
+        node0["joint_position"], node0["joint_position_margin_rad"] = float(n0[2]), float(n0[3])
+        node0["joint_velocity"], node0["joint_velocity_margin_radps"] = float(n0[4]), float(n0[5])
+        terms = sums.tolist()
+        ev = CostEval(total=float(sum(terms)), terms=dict(zip(_TERM_ORDER, terms)), ee_error_m=ee_err,
+                      ee_tilt_error=tilt, node0=node0)
+        if not model:
+            return ev, None
+        return ev, Quadratization(Q=Q, q=g, R=R, r=r)
+
     def _run(self, X, U, ref: ReferenceSample, dts, T, J):
         """The cost at ``(X, U)`` from the nozzle poses ``T`` (N + 1, 4, 4), and, when the Jacobians
         ``J`` (N + 1, 6, nx) are given, its Gauss-Newton model; every node at once."""
         self._check_ref(ref)
+        if self._kernel is not None:
+            return self._run_compiled(X, U, ref, dts, T, J)
         s = self.s
         mu, delta = s.barrier_mu, s.barrier_delta
         model = J is not None
@@ -278,3 +317,4 @@ class WholeBodyCost:
         Rd[:] = 2.0 * dtc * self.r_diag
         Rd[:, 3:] += ddBv[:, :n] + ddBv[:, n:]
         return ev, Quadratization(Q=Q, q=g, R=R, r=r)
+

@@ -290,6 +290,231 @@ def band_step(cfac, sol, A, M, WA):
     return dx, du, K
 
 
+@njit(cache=True)
+def _barrier(z, mu, delta):
+    """:func:`armstone.control.barrier.relaxed_log_barrier` of one margin."""
+    if z > delta:
+        return -mu * math.log(z), -mu / z, mu / (z * z)
+    t = (z - 2.0 * delta) / delta
+    return mu * (0.5 * (t * t - 1.0) - math.log(delta)), mu * t / delta, mu / (delta * delta)
+
+
+@njit(cache=True)
+def _nozzle_quat_error(T, Rd, e, M):
+    """:func:`armstone.control.orientation_error.nozzle_frame_quat_error` of one node: ``e`` (3,)
+    and ``d e / d omega`` into ``M`` (3, 3). Shepperd's rule as the numpy reference picks it."""
+    m = np.empty(9)
+    for i in range(3):
+        for j in range(3):
+            m[3 * i + j] = T[0, i] * Rd[0, j] + T[1, i] * Rd[1, j] + T[2, i] * Rd[2, j]
+    f = np.empty(10)
+    f[0] = 1.0 + m[0] + m[4] + m[8]
+    f[1] = 1.0 + m[0] - m[4] - m[8]
+    f[2] = 1.0 - m[0] + m[4] - m[8]
+    f[3] = 1.0 - m[0] - m[4] + m[8]
+    f[4] = m[7] - m[5]
+    f[5] = m[2] - m[6]
+    f[6] = m[3] - m[1]
+    f[7] = m[1] + m[3]
+    f[8] = m[2] + m[6]
+    f[9] = m[5] + m[7]
+    best = 0
+    for i in range(1, 4):
+        if f[i] > f[best]:
+            best = i
+    if best == 0:
+        w, x, y, z = f[0], f[4], f[5], f[6]
+    elif best == 1:
+        w, x, y, z = f[4], f[1], f[7], f[8]
+    elif best == 2:
+        w, x, y, z = f[5], f[7], f[2], f[9]
+    else:
+        w, x, y, z = f[6], f[8], f[9], f[3]
+    d = 2.0 * math.sqrt(f[best])
+    w, x, y, z = w / d, x / d, y / d, z / d
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    e[0], e[1], e[2] = x, y, z
+    # ([v]x - w I) / 2, times R_e^T
+    S = np.empty((3, 3))
+    S[0, 0], S[0, 1], S[0, 2] = -w, -z, y
+    S[1, 0], S[1, 1], S[1, 2] = z, -w, -x
+    S[2, 0], S[2, 1], S[2, 2] = -y, x, -w
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = 0.5 * (S[i, 0] * T[j, 0] + S[i, 1] * T[j, 1] + S[i, 2] * T[j, 2])
+
+
+@njit(cache=True)
+def cost_model(X, U, dts, T, J, ee_xyz, ee_R, base_ref, r_minus, r_plus, w_res, w_base, r_diag, q_lower, q_upper,
+               qd_max, mu, delta, sig, quadratic, regions, form_abs, frame_reference, model):
+    """:meth:`armstone.control.costs.WholeBodyCost._run` in one pass over the nodes.
+
+    ``base_ref``, ``r_minus``, ``r_plus`` (N + 1, 3) are read only when ``quadratic`` or
+    ``regions``; ``J`` only when ``model``. Returns ``sums`` (7,) of :data:`costs.TERMS`, per-node
+    ``ee_err`` and ``tilt`` (N + 1,), ``node0`` (6,): base_region, its margin, joint_position, its
+    margin, joint_velocity, its margin; and, when ``model``, ``Q``, ``g``, ``R``, ``r``.
+    """
+    N, nx = U.shape
+    n = nx - 3
+    nz_r = 0 if not regions else (3 if form_abs else 6)
+    sums = np.zeros(7)
+    ee_err = np.empty(N + 1)
+    tilt = np.empty(N + 1)
+    node0 = np.full(6, np.nan)
+    Q = np.zeros((N, nx, nx))
+    g = np.zeros((N, nx))
+    R = np.zeros((N, nx, nx))
+    r = np.zeros((N, nx))
+    e = np.empty(3)
+    Mq = np.empty((3, 3))
+    res = np.empty(6)
+    Jr = np.empty((6, nx))
+    eb = np.zeros(3)
+    er = np.zeros(3)
+    zr = np.empty(6)
+    dzde = np.empty(6)
+    for k in range(N + 1):
+        row = k - 1  # Q, g row of node k (k >= 1)
+        dt = dts[row] if k >= 1 else 0.0
+        _nozzle_quat_error(T[k], ee_R[k], e, Mq)
+        for a in range(3):
+            res[a] = T[k, a, 3] - ee_xyz[k, a]
+            res[3 + a] = e[a]
+        ee_err[k] = math.sqrt(res[0] * res[0] + res[1] * res[1] + res[2] * res[2])
+        tilt[k] = math.sqrt(e[0] * e[0] + e[1] * e[1])
+        c_pos = res[0] * res[0] * w_res[0] + res[1] * res[1] * w_res[1] + res[2] * res[2] * w_res[2]
+        c_ori = res[3] * res[3] * w_res[3] + res[4] * res[4] * w_res[4] + res[5] * res[5] * w_res[5]
+        if model and k >= 1:
+            for j in range(nx):
+                for a in range(3):
+                    Jr[a, j] = J[k, a, j]
+                for a in range(3):
+                    Jr[3 + a, j] = Mq[a, 0] * J[k, 3, j] + Mq[a, 1] * J[k, 4, j] + Mq[a, 2] * J[k, 5, j]
+            for i in range(nx):
+                acc_g = 0.0
+                for a in range(6):
+                    acc_g += (2.0 * dt) * w_res[a] * Jr[a, i] * res[a]
+                g[row, i] = acc_g
+                for j in range(nx):
+                    acc = 0.0
+                    for a in range(6):
+                        acc += (2.0 * dt) * w_res[a] * Jr[a, i] * Jr[a, j]
+                    Q[row, i, j] = acc
+        # base error, in the world and in the regions' frame
+        c_base = 0.0
+        cD = 1.0
+        sD = 0.0
+        if quadratic or regions:
+            eb[0] = X[k, 0] - base_ref[k, 0]
+            eb[1] = X[k, 1] - base_ref[k, 1]
+            eb[2] = ((X[k, 2] - base_ref[k, 2]) + math.pi) % (2.0 * math.pi) - math.pi
+            er[0], er[1], er[2] = eb[0], eb[1], eb[2]
+            if frame_reference:
+                cD, sD = math.cos(base_ref[k, 2]), math.sin(base_ref[k, 2])
+                er[0] = cD * eb[0] + sD * eb[1]
+                er[1] = -sD * eb[0] + cD * eb[1]
+            if quadratic:
+                c_base = eb[0] * eb[0] * w_base[0] + eb[1] * eb[1] * w_base[1] + eb[2] * eb[2] * w_base[2]
+                if model and k >= 1:
+                    for a in range(3):
+                        wb = 2.0 * dt * w_base[a]
+                        g[row, a] += wb * eb[a]
+                        Q[row, a, a] += wb
+        # the region's barrier
+        c_region = 0.0
+        if regions:
+            for a in range(3):
+                if form_abs:
+                    zr[a] = sig * (r_plus[k, a] - abs(er[a]))
+                    dzde[a] = -sig * (1.0 if er[a] > 0 else (-1.0 if er[a] < 0 else 0.0))
+                else:
+                    zr[a] = sig * (r_plus[k, a] - er[a])
+                    zr[3 + a] = sig * (r_minus[k, a] + er[a])
+                    dzde[a] = -sig
+                    dzde[3 + a] = sig
+            gz = np.zeros(3)
+            hz = np.zeros(3)
+            for c in range(nz_r):
+                B, dB, ddB = _barrier(zr[c], mu, delta)
+                c_region += B
+                a = c % 3
+                gz[a] += dt * dB * dzde[c]
+                hz[a] += dt * ddB * dzde[c] * dzde[c]
+            if k == 0:
+                node0[0] = c_region
+                mm = np.inf
+                for a in range(3):
+                    mm = min(mm, r_plus[0, a] - er[a], r_minus[0, a] + er[a])
+                node0[1] = mm
+            if model and k >= 1:
+                g[row, 2] += gz[2]
+                Q[row, 2, 2] += hz[2]
+                if not frame_reference:
+                    g[row, 0] += gz[0]
+                    g[row, 1] += gz[1]
+                    Q[row, 0, 0] += hz[0]
+                    Q[row, 1, 1] += hz[1]
+                else:
+                    # D = [[c, s], [-s, c]]: g += D^T gz, Q += D^T diag(hz) D
+                    g[row, 0] += cD * gz[0] - sD * gz[1]
+                    g[row, 1] += sD * gz[0] + cD * gz[1]
+                    Q[row, 0, 0] += cD * hz[0] * cD + sD * hz[1] * sD
+                    Q[row, 0, 1] += cD * hz[0] * sD - sD * hz[1] * cD
+                    Q[row, 1, 0] += sD * hz[0] * cD - cD * hz[1] * sD
+                    Q[row, 1, 1] += sD * hz[0] * sD + cD * hz[1] * cD
+        # joint position limits
+        c_joint = 0.0
+        zmin = np.inf
+        for j in range(n):
+            zl = X[k, 3 + j] - q_lower[j]
+            zu = q_upper[j] - X[k, 3 + j]
+            Bl, dBl, ddBl = _barrier(zl, mu, delta)
+            Bu, dBu, ddBu = _barrier(zu, mu, delta)
+            c_joint += Bl + Bu
+            zmin = min(zmin, zl, zu)
+            if model and k >= 1:
+                g[row, 3 + j] += dt * dBl - dt * dBu
+                Q[row, 3 + j, 3 + j] += dt * ddBl + dt * ddBu
+        if k == 0:
+            node0[2] = c_joint
+            node0[3] = zmin
+        if k >= 1:
+            sums[0] += dt * c_pos
+            sums[1] += dt * c_ori
+            sums[2] += dt * c_base
+            sums[3] += dt * c_region
+            sums[4] += dt * c_joint
+        # inputs of interval k: joint velocity barriers and u^T R u
+        if k < N:
+            dti = dts[k]
+            c_vel = 0.0
+            c_in = 0.0
+            vmin = np.inf
+            for j in range(n):
+                qd = U[k, 3 + j]
+                zu = qd_max[j] - qd
+                zl = qd + qd_max[j]
+                Bu, dBu, ddBu = _barrier(zu, mu, delta)
+                Bl, dBl, ddBl = _barrier(zl, mu, delta)
+                c_vel += Bu + Bl
+                vmin = min(vmin, zu, zl)
+                if model:
+                    r[k, 3 + j] += dti * dBl - dti * dBu
+                    R[k, 3 + j, 3 + j] += dti * ddBu + dti * ddBl
+            for j in range(nx):
+                c_in += U[k, j] * U[k, j] * r_diag[j]
+                if model:
+                    r[k, j] += 2.0 * dti * r_diag[j] * U[k, j]
+                    R[k, j, j] += 2.0 * dti * r_diag[j]
+            if k == 0:
+                node0[4] = c_vel
+                node0[5] = vmin
+            sums[5] += dti * c_vel
+            sums[6] += dti * c_in
+    return sums, ee_err, tilt, node0, Q, g, R, r
+
+
 def warm_up() -> float:
     """Compile (or load from the cache) every kernel on tiny inputs; the seconds it took."""
     t0 = time.perf_counter()
@@ -304,6 +529,12 @@ def warm_up() -> float:
                           np.zeros(3), np.eye(3), np.eye(3), np.zeros(3))
     ab, g, WA = band_assemble(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
     band_step(ab, g, A, Bi, WA)
+    T = np.broadcast_to(np.eye(4), (N + 1, 4, 4)).copy()
+    Jz = np.zeros((N + 1, 6, nx))
+    b = np.zeros((N + 1, 3))
+    for flags in ((True, True, False, False, True), (False, False, False, False, False), (True, True, True, True, True)):
+        cost_model(X, U, dts, T, Jz, b, T[:, :3, :3].copy(), b, b + 1.0, b + 1.0, np.ones(6), np.ones(3), np.ones(nx),
+                   -np.ones(n), np.ones(n), np.ones(n), 0.005, 1e-4, 25.0, *flags)
     return time.perf_counter() - t0
 
 

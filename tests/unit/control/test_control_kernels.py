@@ -85,3 +85,49 @@ def test_an_mpc_update_agrees_with_the_numpy_one(robot, kin, limits):
         np.testing.assert_allclose(a.u_ff, b.u_ff, rtol=0, atol=1e-9)
         np.testing.assert_allclose(a.K, b.K, rtol=0, atol=1e-9 * max(1.0, float(np.max(np.abs(b.K)))))
         x = b.nominal_state(0.1 * k + 0.1)  # the next reading: on the plan
+
+
+@pytest.mark.parametrize("mode,form,frame", [("quadratic", "two_sided", "world"), ("barrier", "two_sided", "reference"),
+                                             ("hybrid", "two_sided", "world"), ("hybrid", "abs", "reference")])
+@pytest.mark.parametrize("seed", range(3))
+def test_cost_model_agrees_with_numpy(kin, limits, mode, form, frame, seed):
+    """Value, terms, node-0 figures and the Gauss-Newton model, at random states (some joints
+    and the base beyond their margins, so both barrier branches are taken)."""
+    from dataclasses import replace
+
+    from armstone.control.costs import WholeBodyCost
+    from armstone.control.reference import ReferenceSample
+    from armstone.robot.rotations import matrix_from_quat_wxyz
+    from conftest import settings_for
+
+    rng = np.random.default_rng(seed)
+    x0, U, dts = _random_plan(rng, N=15)
+    U[:, 3:] *= 6.0  # some joint speeds past their limits
+    X = rollout(x0, U, dts)
+    X[:, 3:] = rng.uniform(limits.q_lower - 0.05, limits.q_upper + 0.05, X[:, 3:].shape)
+    m = X.shape[0]
+    quat = rng.normal(size=(m, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    r = np.abs(rng.normal(0.05, 0.05, (m, 3)))
+    ref = ReferenceSample(t_s=np.arange(m) * 0.1, ee_xyz_m=kin.world2nozzle(X[:, :3], X[:, 3:])[:, :3, 3]
+                          + rng.normal(0, 0.01, (m, 3)), ee_quat_wxyz=quat,
+                          base_xyyaw=X[:, :3] + rng.normal(0, 0.06, (m, 3)), regions_r_minus=r,
+                          regions_r_plus=r if form == "abs" else r * rng.uniform(0.5, 2.0, (m, 3)),
+                          region_frame=frame, ee_R=matrix_from_quat_wxyz(quat), regions_symmetric=form == "abs")
+    s = settings_for(mode, region_form=form)
+    slow = WholeBodyCost(kin, limits, replace(s, kernels="numpy"))
+    fast = WholeBodyCost(kernels.CompiledKinematics(kin), limits, replace(s, kernels="numba"))
+    (qa, ea), (qb, eb) = fast.quadratize(X, U, ref, dts), slow.quadratize(X, U, ref, dts)
+    assert ea.total == pytest.approx(eb.total, rel=1e-9)
+    assert set(ea.node0) == set(eb.node0) and set(ea.terms) == set(eb.terms)
+    for k in eb.terms:
+        assert ea.terms[k] == pytest.approx(eb.terms[k], rel=1e-9, abs=1e-12), k
+    for k in eb.node0:
+        assert ea.node0[k] == pytest.approx(eb.node0[k], rel=1e-9, abs=1e-12), k
+    np.testing.assert_allclose(ea.ee_error_m, eb.ee_error_m, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ea.ee_tilt_error, eb.ee_tilt_error, rtol=1e-9, atol=1e-12)
+    for name in ("Q", "q", "R", "r"):
+        a, b = getattr(qa, name), getattr(qb, name)
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, float(np.max(np.abs(b)))), err_msg=name)
+    va, vb = fast.evaluate(X, U, ref, dts), slow.evaluate(X, U, ref, dts)
+    assert va.total == pytest.approx(vb.total, rel=1e-9)
