@@ -117,20 +117,16 @@ class SolveFailed(RuntimeError):
 
 
 def solve_banded_compiled(sub: GNSubproblem) -> GNStep:
-    """:func:`solve_banded` with its assembly and gains in compiled kernels (armstone.control.kernels);
-    the same LAPACK factorisation and solve."""
+    """:func:`solve_banded` in one compiled kernel (armstone.control.kernels.solve_band): the same
+    assembly, a block Cholesky of the same band (the factor is unique), the same gains."""
     from armstone.control import kernels
 
-    lapack = lapack_module()
-    ab, g_rev, WA = kernels.band_assemble(sub.A, sub.B_inv, sub.R, sub.Q, sub.q, sub.r)
-    cfac, info = lapack.dpbtrf(np.asfortranarray(ab), lower=1)
-    if info != 0:
-        raise SolveFailed(f"banded Cholesky failed (info = {info}): the Hessian is not positive definite")
-    sol, info = lapack.dpbtrs(cfac, -g_rev, lower=1)
-    if info != 0 or not np.isfinite(sol).all():
-        raise SolveFailed(f"banded solve failed (info = {info}): non-finite data in the subproblem")
-    dx, du, K = kernels.band_step(np.ascontiguousarray(cfac), sol, sub.A, sub.B_inv, WA)
-    return GNStep(dx=dx, du=du, K=K, model_change=0.5 * float(g_rev @ sol))
+    ok, dx, du, K, change = kernels.solve_band(sub.A, sub.B_inv, sub.R, sub.Q, sub.q, sub.r)
+    if not ok:
+        raise SolveFailed("banded Cholesky failed: the Hessian is not positive definite")
+    if not (np.isfinite(dx).all() and np.isfinite(du).all()):
+        raise SolveFailed("banded solve failed: non-finite data in the subproblem")
+    return GNStep(dx=dx, du=du, K=K, model_change=float(change))
 
 
 def solve_banded(sub: GNSubproblem) -> GNStep:

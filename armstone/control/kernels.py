@@ -3,8 +3,9 @@ reference modules, one loop over the nodes instead of hundreds of small numpy ca
 
 An update spent most of its time in numpy's call overhead (1.49 ms fixed against 11 us per node,
 issue 16): here the whole-body kinematics and Jacobians (:mod:`armstone.robot.kinematics`), the
-rollout and linearisation (:mod:`armstone.control.dynamics`), and the band assembly and feedback
-gains of the banded solver (:mod:`armstone.control.gauss_newton`) are each one compiled call.
+rollout and linearisation (:mod:`armstone.control.dynamics`), the cost model and its Gauss-Newton
+terms (:mod:`armstone.control.costs`) and the banded solver with its feedback gains
+(:mod:`armstone.control.gauss_newton`) are each one compiled call.
 The numpy versions stay the reference: ``tests/unit/control/test_kernels.py`` holds both to
 1e-9 on random states.
 
@@ -178,73 +179,154 @@ def world2nozzle_jacobian(base, q, o, Ro, tip_p, tip_R, b2a_R, b2a_p):
 
 
 @njit(cache=True)
-def band_assemble(A, M, R, Q, q, r):
-    """The reversed block-tridiagonal Hessian in LAPACK's lower band ``ab`` (2 nx, N nx), the
-    reversed gradient ``g_rev`` and ``W A`` (:func:`armstone.control.gauss_newton.solve_banded`)."""
+def _matmul_into(out, a, b):
+    """``out = a @ b`` for square blocks, the inner loop over contiguous columns."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.0
+        for l in range(n):
+            ail = a[i, l]
+            if ail != 0.0:
+                for j in range(n):
+                    out[i, j] += ail * b[l, j]
+
+
+@njit(cache=True)
+def _matTmul_into(out, a, b):
+    """``out = a^T @ b`` for square blocks."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.0
+    for l in range(n):
+        for i in range(n):
+            ali = a[l, i]
+            if ali != 0.0:
+                for j in range(n):
+                    out[i, j] += ali * b[l, j]
+
+
+@njit(cache=True)
+def _cholesky_into(L, S):
+    """Lower Cholesky factor of the symmetric block ``S`` (its lower triangle); False if not
+    positive definite."""
+    n = S.shape[0]
+    for j in range(n):
+        d = S[j, j]
+        for l in range(j):
+            d -= L[j, l] * L[j, l]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            acc = S[i, j]
+            for l in range(j):
+                acc -= L[i, l] * L[j, l]
+            L[i, j] = acc / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@njit(cache=True)
+def solve_band(A, M, R, Q, q, r):
+    """The whole banded solve of :func:`armstone.control.gauss_newton.solve_banded` in one pass:
+    assembly, block Cholesky of the reversed block-tridiagonal Hessian (the factor is unique: the
+    same as LAPACK's ``dpbtrf`` to rounding), the two triangular solves and the gains.
+
+    Returns ``ok`` (False: not positive definite), ``dx`` (N + 1, nx), ``du`` (N, nx), ``K``
+    (N, nx, nx) and the model change ``0.5 g^T sol``.
+    """
     N, nx, _ = A.shape
     W = np.empty((N, nx, nx))
     WA = np.empty((N, nx, nx))
     Mr = np.empty((N, nx))
-    RM = np.empty((nx, nx))
+    T1 = np.empty((nx, nx))
     for k in range(N):
-        for i in range(nx):
-            for j in range(nx):
-                acc = 0.0
-                for l in range(nx):
-                    acc += R[k, i, l] * M[k, l, j]
-                RM[i, j] = acc
-        for i in range(nx):
-            for j in range(nx):
-                acc = 0.0
-                for l in range(nx):
-                    acc += M[k, l, i] * RM[l, j]
-                W[k, i, j] = acc
-        for i in range(nx):
-            for j in range(nx):
-                acc = 0.0
-                for l in range(nx):
-                    acc += W[k, i, l] * A[k, l, j]
-                WA[k, i, j] = acc
+        _matmul_into(T1, R[k], M[k])
+        _matTmul_into(W[k], M[k], T1)
+        _matmul_into(WA[k], W[k], A[k])
         for i in range(nx):
             acc = 0.0
             for l in range(nx):
                 acc += M[k, l, i] * r[k, l]
             Mr[k, i] = acc
-    ab = np.zeros((2 * nx, N * nx))
-    g_rev = np.empty(N * nx)
-    for k in range(N):
-        jb = N - 1 - k  # reversed block index of node k + 1
+    # reversed blocks: block j is node N - j (row k = N - 1 - j)
+    Lb = np.zeros((N, nx, nx))  # diagonal blocks of the factor
+    Lo = np.zeros((N, nx, nx))  # Lo[j] = block (j + 1, j) of the factor
+    g = np.empty((N, nx))  # reversed gradient
+    S = np.empty((nx, nx))
+    D = np.empty((nx, nx))
+    for j in range(N):
+        k = N - 1 - j
         for i in range(nx):
             gi = q[k, i] + Mr[k, i]
             if k < N - 1:
                 for l in range(nx):
                     gi -= A[k + 1, l, i] * Mr[k + 1, l]
-            g_rev[jb * nx + i] = gi
-        for c in range(nx):
-            for rr in range(c, nx):
-                h = Q[k, rr, c] + W[k, rr, c]
-                if k < N - 1:
+            g[j, i] = gi
+        # diagonal block: Q_k + W_k (+ A_{k+1}^T W_{k+1} A_{k+1})
+        if k < N - 1:
+            _matTmul_into(D, A[k + 1], WA[k + 1])
+            for a in range(nx):
+                for b in range(nx):
+                    D[a, b] += Q[k, a, b] + W[k, a, b]
+        else:
+            for a in range(nx):
+                for b in range(nx):
+                    D[a, b] = Q[k, a, b] + W[k, a, b]
+        if j > 0:  # Schur complement: minus Lo[j-1] Lo[j-1]^T
+            for a in range(nx):
+                for b in range(a + 1):
+                    acc = 0.0
                     for l in range(nx):
-                        h += A[k + 1, l, rr] * WA[k + 1, l, c]
-                ab[rr - c, jb * nx + c] = h
-        if k >= 1:
-            # off-diagonal block (jb + 1, jb) of the reversed order: -(W_k A_k)^T
-            for rr in range(nx):
+                        acc += Lo[j - 1, a, l] * Lo[j - 1, b, l]
+                    D[a, b] -= acc
+        for a in range(nx):
+            for b in range(a + 1):
+                S[a, b] = D[a, b]
+        if not _cholesky_into(Lb[j], S):
+            return False, np.zeros((N + 1, nx)), np.zeros((N, nx)), np.zeros((N, nx, nx)), 0.0
+        if j < N - 1:
+            # block (j + 1, j) of the Hessian couples node k + 1 (block j) with node k (block
+            # j + 1): O = -(W_k A_k)^T; the factor's block is O Lb[j]^-T, one row at a time
+            for a in range(nx):
                 for c in range(nx):
-                    ab[nx + rr - c, jb * nx + c] = -WA[k, c, rr]
-    return ab, g_rev, WA
-
-
-@njit(cache=True)
-def band_step(cfac, sol, A, M, WA):
-    """``dx``, ``du`` and the gains ``K = M (S^-1 W A - A)`` from the banded factor's diagonal
-    blocks ``S = L L^T`` (:func:`armstone.control.gauss_newton.solve_banded`)."""
-    N, nx, _ = A.shape
+                    acc = -WA[k, c, a]
+                    for l in range(c):
+                        acc -= Lo[j, a, l] * Lb[j, c, l]
+                    Lo[j, a, c] = acc / Lb[j, c, c]
+    # L y = -g, then L^T x = y
+    y = np.empty((N, nx))
+    for j in range(N):
+        for a in range(nx):
+            acc = -g[j, a]
+            if j > 0:
+                for l in range(nx):
+                    acc -= Lo[j - 1, a, l] * y[j - 1, l]
+            for l in range(a):
+                acc -= Lb[j, a, l] * y[j, l]
+            y[j, a] = acc / Lb[j, a, a]
+    x = np.empty((N, nx))
+    for j in range(N - 1, -1, -1):
+        for a in range(nx - 1, -1, -1):
+            acc = y[j, a]
+            if j < N - 1:
+                for l in range(nx):
+                    acc -= Lo[j, l, a] * x[j + 1, l]
+            for l in range(a + 1, nx):
+                acc -= Lb[j, l, a] * x[j, l]
+            x[j, a] = acc / Lb[j, a, a]
+    change = 0.0
+    for j in range(N):
+        for a in range(nx):
+            change += g[j, a] * x[j, a]
     dx = np.zeros((N + 1, nx))
     for k in range(N):
-        jb = N - 1 - k
         for i in range(nx):
-            dx[k + 1, i] = sol[jb * nx + i]
+            dx[k + 1, i] = x[N - 1 - k, i]
     du = np.empty((N, nx))
     e = np.empty(nx)
     for k in range(N):
@@ -258,36 +340,28 @@ def band_step(cfac, sol, A, M, WA):
             for l in range(nx):
                 acc += M[k, i, l] * e[l]
             du[k, i] = acc
+    # gains K_k = M_k (S^-1 W_k A_k - A_k), S = L L^T of node k + 1's block
     K = np.empty((N, nx, nx))
-    L = np.zeros((nx, nx))
     Y = np.empty((nx, nx))
     for k in range(N):
-        jb = N - 1 - k
-        for c in range(nx):
-            for rr in range(c, nx):
-                L[rr, c] = cfac[rr - c, jb * nx + c]
-        # S^-1 WA by forward then backward substitution with L
-        for j in range(nx):
-            for i in range(nx):
-                acc = WA[k, i, j]
+        L = Lb[N - 1 - k]
+        for i in range(nx):
+            for c in range(nx):
+                acc = WA[k, i, c]
                 for l in range(i):
-                    acc -= L[i, l] * Y[l, j]
-                Y[i, j] = acc / L[i, i]
-            for i in range(nx - 1, -1, -1):
-                acc = Y[i, j]
+                    acc -= L[i, l] * Y[l, c]
+                Y[i, c] = acc / L[i, i]
+        for i in range(nx - 1, -1, -1):
+            for c in range(nx):
+                acc = Y[i, c]
                 for l in range(i + 1, nx):
-                    acc -= L[l, i] * Y[l, j]
-                Y[i, j] = acc / L[i, i]
+                    acc -= L[l, i] * Y[l, c]
+                Y[i, c] = acc / L[i, i]
         for i in range(nx):
-            for j in range(nx):
-                Y[i, j] -= A[k, i, j]
-        for i in range(nx):
-            for j in range(nx):
-                acc = 0.0
-                for l in range(nx):
-                    acc += M[k, i, l] * Y[l, j]
-                K[k, i, j] = acc
-    return dx, du, K
+            for c in range(nx):
+                Y[i, c] -= A[k, i, c]
+        _matmul_into(K[k], M[k], Y)
+    return True, dx, du, K, 0.5 * change
 
 
 @njit(cache=True)
@@ -527,8 +601,7 @@ def warm_up() -> float:
     eye = np.broadcast_to(np.eye(nx), (N, nx, nx)).copy()
     world2nozzle_jacobian(X[:, :3].copy(), X[:, 3:].copy(), np.zeros((n, 3)), np.broadcast_to(np.eye(3), (n, 3, 3)).copy(),
                           np.zeros(3), np.eye(3), np.eye(3), np.zeros(3))
-    ab, g, WA = band_assemble(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
-    band_step(ab, g, A, Bi, WA)
+    solve_band(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
     T = np.broadcast_to(np.eye(4), (N + 1, 4, 4)).copy()
     Jz = np.zeros((N + 1, 6, nx))
     b = np.zeros((N + 1, 3))
