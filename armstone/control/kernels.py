@@ -179,6 +179,23 @@ def world2nozzle_jacobian(base, q, o, Ro, tip_p, tip_R, b2a_R, b2a_p):
 
 
 @njit(cache=True)
+def lerp_series(t, inv_span, v, dv, tq):
+    """``_Series.lerp`` of :mod:`armstone.control.reference` (at least two samples): the values
+    ``v`` (k, d) at the query times ``tq`` (m,), held at the ends."""
+    m, d = tq.shape[0], v.shape[1]
+    out = np.empty((m, d))
+    last = t.shape[0] - 2
+    for a in range(m):
+        i = np.searchsorted(t, tq[a], side="right") - 1
+        i = min(max(i, 0), last)
+        w = (tq[a] - t[i]) * inv_span[i]
+        w = min(max(w, 0.0), 1.0)
+        for c in range(d):
+            out[a, c] = v[i, c] + w * dv[i, c]
+    return out
+
+
+@njit(cache=True)
 def _matmul_into(out, a, b):
     """``out = a @ b`` for square blocks, the inner loop over contiguous columns."""
     n = a.shape[0]
@@ -602,6 +619,7 @@ def warm_up() -> float:
     world2nozzle_jacobian(X[:, :3].copy(), X[:, 3:].copy(), np.zeros((n, 3)), np.broadcast_to(np.eye(3), (n, 3, 3)).copy(),
                           np.zeros(3), np.eye(3), np.eye(3), np.zeros(3))
     solve_band(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
+    lerp_series(dts.cumsum(), np.ones(N), X[:N], np.ones((N, nx)), dts)
     T = np.broadcast_to(np.eye(4), (N + 1, 4, 4)).copy()
     Jz = np.zeros((N + 1, 6, nx))
     b = np.zeros((N + 1, 3))

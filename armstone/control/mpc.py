@@ -115,7 +115,7 @@ class WholeBodyMPC:
         if not np.isfinite(x0).all():
             raise ControlDiverged(t, "state", f"the state estimate is not finite: {x0}")
         t_nodes = t + self._offsets
-        ref = reference.sample(t_nodes)
+        ref = reference.sample(t_nodes, compiled=s.kernels == "numba")
         U = self._warm_start(t_nodes)
         X = self._rollout(x0, U, self.dts)
         n_iter = s.reset_iterations if self._cold else s.update_iterations

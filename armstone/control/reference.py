@@ -51,9 +51,14 @@ class _Series:
         w = (tq - self.t[i]) * self.inv_span[i]
         return i, np.clip(w, 0.0, 1.0, out=w)
 
-    def lerp(self, tq: np.ndarray, bracket: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    def lerp(self, tq: np.ndarray, bracket: tuple[np.ndarray, np.ndarray] | None = None,
+             compiled: bool = False) -> np.ndarray:
         if self.t.shape[0] == 1:
             return np.repeat(self.v, tq.shape[0], axis=0)
+        if compiled:  # the same bracket and weights, in one compiled call (armstone.control.kernels)
+            from armstone.control.kernels import lerp_series
+
+            return lerp_series(self.t, self.inv_span, self.v, self.dv, tq)
         i, w = self.bracket(tq) if bracket is None else bracket
         return self.v[i] + w[:, None] * self.dv[i]
 
@@ -252,9 +257,22 @@ class MPCReference:
         """Last time of the end-effector path, s."""
         return float(self.t_ee_s[-1])
 
-    def sample(self, t_s: np.ndarray) -> ReferenceSample:
-        """The reference at times ``t_s`` (shape (m,)), interpolated as described above."""
+    def sample(self, t_s: np.ndarray, compiled: bool = False) -> ReferenceSample:
+        """The reference at times ``t_s`` (shape (m,)), interpolated as described above; with
+        ``compiled`` the linear interpolations run in a compiled kernel (the same values)."""
         tq = np.asarray(t_s, dtype=np.float64)
+        if compiled and self._R_const is not None:
+            base = regions = None
+            if self._base is not None:
+                base = self._base.lerp(tq, compiled=True)
+            if self._regions is not None:
+                regions = self._regions.lerp(tq, compiled=True)
+            return ReferenceSample(
+                t_s=tq, ee_xyz_m=self._ee.lerp(tq, compiled=True),
+                ee_quat_wxyz=np.broadcast_to(self.ee_quat_wxyz[0], (tq.shape[0], 4)), base_xyyaw=base,
+                regions_r_minus=None if regions is None else regions[:, :3],
+                regions_r_plus=None if regions is None else regions[:, 3:], region_frame=self.region_frame,
+                ee_R=np.broadcast_to(self._R_const, (tq.shape[0], 3, 3)), regions_symmetric=self._symmetric)
         br = self._ee.bracket(tq)
         xyz = self._ee.lerp(tq, br)
         if self._R_const is not None:

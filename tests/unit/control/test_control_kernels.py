@@ -131,3 +131,23 @@ def test_cost_model_agrees_with_numpy(kin, limits, mode, form, frame, seed):
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, float(np.max(np.abs(b)))), err_msg=name)
     va, vb = fast.evaluate(X, U, ref, dts), slow.evaluate(X, U, ref, dts)
     assert va.total == pytest.approx(vb.total, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_reference_sampling_agrees_with_numpy(seed):
+    """Nodes inside the reference, before it and past its end (held), on separate clocks."""
+    from armstone.control.reference import MPCReference
+
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.05, 0.2, 60))
+    tb = np.cumsum(rng.uniform(0.05, 0.3, 40))
+    xyz = rng.normal(size=(60, 3))
+    quat = np.tile([0.0, 1.0, 0.0, 0.0], (60, 1))
+    base = rng.normal(size=(40, 3))
+    r = np.abs(rng.normal(0.1, 0.02, (40, 3)))
+    ref = MPCReference.from_arrays(t, xyz, quat, tb, base, tb, regions_r_minus=r, regions_r_plus=1.5 * r)
+    tq = np.sort(rng.uniform(t[0] - 1.0, t[-1] + 1.0, 31))
+    a, b = ref.sample(tq, compiled=True), ref.sample(tq)
+    for name in ("ee_xyz_m", "ee_quat_wxyz", "base_xyyaw", "regions_r_minus", "regions_r_plus", "ee_R"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-12, err_msg=name)
+    assert a.regions_symmetric == b.regions_symmetric and a.region_frame == b.region_frame
