@@ -151,8 +151,9 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     # The loop's own wall time (run_layer measures it); the rest is set-up: placo's IK for the start
     # configuration, building the MPC. It is paid once a layer.
     wall = float(trace.meta["wall_time_s"])
+    cpu = float(trace.meta["cpu_time_s"])  # the loop thread's CPU time: what a loaded machine changes little
     out = {"simulated_s": trace.duration_s, "wall_s": wall, "setup_s": time.perf_counter() - t0 - wall,
-           "realtime_factor": trace.duration_s / wall}
+           "realtime_factor": trace.duration_s / wall, "cpu_s": cpu, "realtime_factor_cpu": trace.duration_s / cpu}
     if shares:
         n = len(trace)
         for k, tm in timers.items():

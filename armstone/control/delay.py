@@ -110,6 +110,7 @@ class DelayPredictor:
         self.sent = 0  # commands recorded: ticks 0 .. sent - 1
         self.compute_ticks = latency.compute
         self.active: DelayCompensatedPolicy | None = None  # the policy that sent the last command
+        self._held: dict[int, int] = {}  # held_since of each tick asked (fixed for a layer's clock)
 
     def _slot(self, j: int) -> int:
         # The base controller's sampling period holding tick j (armstone.sim.timeline.rate_ticks's rule).
@@ -119,15 +120,19 @@ class DelayPredictor:
         """The tick at or before ``j`` on which the base controller last sampled its command."""
         if self.base_rate_hz is None or j <= 0:
             return j
-        slot = self._slot(j)
-        while j > 0 and self._slot(j - 1) == slot:
-            j -= 1
-        return j
+        held = self._held.get(j)
+        if held is None:
+            held, slot = j, self._slot(j)
+            while held > 0 and self._slot(held - 1) == slot:
+                held -= 1
+            self._held[j] = held
+        return held
 
     # ------------------------------------------------------------------ clock and history
     def reset(self, t0_s: float) -> None:
         """Start a layer at ``t0_s``: nothing sent yet."""
         self.t0 = float(t0_s)
+        self._held.clear()
         self.sent = 0
         self._buf[:] = 0.0
         self.compute_ticks = self.latency.compute
@@ -164,7 +169,10 @@ class DelayPredictor:
             if self.sent - i > HISTORY_TICKS:
                 raise ValueError(f"tick {i} is older than the history ({HISTORY_TICKS} ticks)")
             return self._rows[i % HISTORY_TICKS]
-        return [0.0] * self.nu if plan is None else np.asarray(plan(i), dtype=np.float64).tolist()
+        if plan is None:
+            return [0.0] * self.nu
+        u = plan(i)
+        return u if isinstance(u, list) else np.asarray(u, dtype=np.float64).tolist()
 
     # ------------------------------------------------------------------ prediction
     def predict(self, k_now: int, x_meas: np.ndarray, k_target: int,
@@ -237,13 +245,18 @@ class DelayCompensatedPolicy:
         self.inner = inner
         self.predictor = predictor
         self.stats = inner.stats
+        self._plans: dict[int, list[float]] = {}  # plan(i), asked for again on every tick it is ahead
 
-    def plan(self, i: int) -> np.ndarray:
-        """The command this policy will send at tick ``i``: its feed-forward where each part acts."""
-        p, lat = self.predictor, self.predictor.latency
-        u = self.inner.feedforward(p.time(i + lat.base_actuation))
-        if lat.arm_actuation != lat.base_actuation:
-            u[3:] = self.inner.feedforward(p.time(i + lat.arm_actuation))[3:]
+    def plan(self, i: int) -> list[float]:
+        """The command this policy will send at tick ``i``: its feed-forward where each part acts
+        (a list of floats; the same list each time it is asked: do not change it)."""
+        u = self._plans.get(i)
+        if u is None:
+            p, lat = self.predictor, self.predictor.latency
+            v = self.inner.feedforward(p.time(i + lat.base_actuation))
+            if lat.arm_actuation != lat.base_actuation:
+                v[3:] = self.inner.feedforward(p.time(i + lat.arm_actuation))[3:]
+            u = self._plans[i] = v.tolist()
         return u
 
     def evaluate(self, t_s: float, x_meas: np.ndarray) -> np.ndarray:
