@@ -43,7 +43,7 @@ TIMING_META = ("wall_time_s", "cpu_time_s")
 #: resolves and below the servo's 0.6 mrad tracking; the closed loop and the simulate metrics use
 #: the float64 arrays before they are written. Time ``t_s`` and arc length ``s_m`` stay float64:
 #: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
-#: Half the file: a bowtie layer's trace drops from 79 MB to about 40 MB.
+#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated).
 FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
            "ee_ref", "ee_true", "barrier")
 
@@ -233,13 +233,14 @@ class SimTrace:
         return out
 
     def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
-        """Write ``trace.npz`` (uncompressed: the figures are read back often, written once; the
-        :data:`FLOAT32` fields in float32), and the wall-clock fields to ``timings_path`` (left
-        out when it is None)."""
+        """Write ``trace.npz`` (the :data:`FLOAT32` fields in float32, zip-deflated: 41 % smaller
+        again, since references, regions and flags repeat; on smoke's 272 s layer 6.5 MB become
+        3.8 MB, written in 0.9 s by the stage's process while its workers simulate, read back in
+        0.16 s), and the wall-clock fields to ``timings_path`` (left out when it is None)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
-            np.savez(f, **self.to_arrays())
+            np.savez_compressed(f, **self.to_arrays())
         if timings_path is not None:
             with Path(timings_path).open("wb") as f:
                 np.savez(f, **self.timing_arrays())

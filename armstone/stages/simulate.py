@@ -18,9 +18,10 @@ reports them for the layers it reused. The robot senses and acts late
 The layers run at once on the engine's workers (``ctx.map``: each takes nothing from the others);
 their files are written and committed in layer order by this process, off the simulation's loop,
 which only fills preallocated arrays. Version 5: the trace's poses, commands and barriers are
-float32 (:data:`armstone.sim.trace.FLOAT32`). A layer that diverges is a result, not a failure: it stops there, its files hold what it did up to
-then, its metrics say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and
-report measure it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
+float32 (:data:`armstone.sim.trace.FLOAT32`), and the trace is deflated. A layer that diverges
+is a result, not a failure: it stops there, its files hold what it did up to then, its metrics
+say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and report measure
+it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
 """
 
 from __future__ import annotations
