@@ -15,14 +15,16 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sys
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path, PurePosixPath
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from armstone.pipeline.errors import DamagedArtifact, StoreError
 from armstone.pipeline.fsutil import check_file, file_record, fsync_tree, write_json_atomic
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def is_timing_file(name: str) -> bool:
@@ -45,9 +47,10 @@ def _to_jsonable(obj: Any) -> Any:
         return {str(k): _to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [_to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
+    np = sys.modules.get("numpy")  # no numpy value can exist before numpy is imported (a warm no-op never does)
+    if np is not None and isinstance(obj, np.ndarray):
         return obj.tolist()
-    if isinstance(obj, np.generic):
+    if np is not None and isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, Path):
         return str(obj)
@@ -71,6 +74,8 @@ class _Reader:
 
     def load_npz(self, name: str) -> dict[str, np.ndarray]:
         """All arrays of an ``.npz`` file, loaded eagerly (no pickles)."""
+        import numpy as np
+
         with np.load(self.path(name), allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
 
@@ -94,6 +99,8 @@ class _Writer:
 
     def save_npz(self, name: str, compress: bool = False, **arrays: np.ndarray) -> Path:
         """Write arrays as ``.npz``; ``compress`` trades write time for size."""
+        import numpy as np
+
         p = self.path(name)
         with p.open("wb") as f:
             (np.savez_compressed if compress else np.savez)(f, **arrays)
