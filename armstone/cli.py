@@ -349,7 +349,9 @@ def _register_sweep() -> None:
         from armstone.pipeline.sweep_cli import register
     except ImportError:
         return
-    register(app)
+    from armstone.stages import registry
+
+    register(app, registry)
 
 
 _register_sweep()

@@ -38,7 +38,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from armstone.task import PrintedVolume, bowtie_task, order
-    from armstone.task.footprint import exact_first_order
+    from armstone.task.footprint import FootprintMap, exact_first_order
     from armstone.task.mesh_export import volume_mesh
 
     length, width = 0.8, 0.62
@@ -62,7 +62,7 @@ def main() -> None:
 
     for resolution, bins in ((0.01, 90), (0.02, 45)):
         t_build, fm = _median_time(
-            lambda: volume.footprint_map(length, width, resolution_m=resolution, margin_m=1.0, yaw_bins=bins),
+            lambda: FootprintMap.build(volume, length, width, resolution_m=resolution, margin_m=1.0, yaw_bins=bins),
             args.repeats,
         )
         t_vec, first = _median_time(lambda: fm.first_order(x, y, yaw), args.repeats)

@@ -180,6 +180,22 @@ class Artifact(_Reader):
             self._checked.add(name)
         return p
 
+    def checked_dir(self) -> Path:
+        """The artifact's folder, every file of it re-hashed against the manifest first: for the
+        domain classes that read their own files from a folder (``PrintTask.load_dir``).
+
+        Raises
+        ------
+        DamagedArtifact
+            If a file is missing or is not the one that was written.
+        """
+        for name in self.files():
+            try:
+                self.path(name)
+            except FileNotFoundError as exc:
+                raise DamagedArtifact(self.key, f"{name} is missing") from exc
+        return self.dir
+
     def __repr__(self) -> str:
         return f"Artifact({self.stage}:{self.key[:12]})"
 

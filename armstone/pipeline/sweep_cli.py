@@ -1,14 +1,21 @@
-"""``armstone sweep run | status``: registered on the main app by armstone.cli."""
+"""``armstone sweep run | status``: registered on the main app by armstone.cli.
+
+The engine does not import the stages: :func:`register` is handed the function that lists them.
+"""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 
 sweep_app = typer.Typer(no_args_is_help=True, help="Sweeps: one pipeline run per point of a grid of overrides.")
+
+#: The stage registry's source, set by :func:`register` (armstone.stages.registry in the CLI).
+_stage_registry: list[Callable[[], dict[str, Any]]] = []
 
 
 def _sweep(target: str, axes: list[str], zips: list[str], sets: list[str], name: str | None) -> Any:
@@ -56,7 +63,6 @@ def sweep_run(
     from armstone.pipeline.store import default_store_root
     from armstone.pipeline.sweep_ray import STORE_MODES
     from armstone.pipeline.sweep_run import run_sweep
-    from armstone.stages import registry
 
     executor = executor or ("ray" if address else "local")
     if executor not in ("local", "ray"):
@@ -67,7 +73,8 @@ def sweep_run(
         raise InputError("--address names a Ray cluster, which the local executor does not use; drop one of them",
                          file="--address")
     sw = _sweep(target, axis, zip_, sets, name)
-    folder = run_sweep(sw, (store or default_store_root()).resolve(), Reporter(quiet=quiet), registry(), executor,
+    stages = _stage_registry[-1]()
+    folder = run_sweep(sw, (store or default_store_root()).resolve(), Reporter(quiet=quiet), stages, executor,
                        workers, address, runs_dir, store_mode=store_mode)
     if any(p["state"] != "done" for p in folder.read_points()):
         raise typer.Exit(1)
@@ -125,5 +132,7 @@ def _nodes(point: dict[str, Any], runs: dict[str, dict[str, Any]]) -> dict[str, 
     return out
 
 
-def register(app: typer.Typer) -> None:
+def register(app: typer.Typer, registry: Callable[[], dict[str, Any]]) -> None:
+    """Add ``sweep`` to ``app``; ``registry()`` gives the stages by name when a sweep runs."""
+    _stage_registry.append(registry)
     app.add_typer(sweep_app, name="sweep")

@@ -23,7 +23,7 @@ from armstone.plan.track import LayerTrack
 from armstone.plan.validity import COLLISION, REACH, StateValidity
 
 if TYPE_CHECKING:
-    from armstone.plan.tcpp import TcppSettings
+    from armstone.plan.tcpp_settings import TcppSettings
 
 
 class PlanningStuck(InputError):

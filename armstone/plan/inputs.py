@@ -1,7 +1,9 @@
 """Load what planning needs from the files of the task, reachability map and robot.
 
 Each object reads its own file format (:meth:`PrintTask.load`, :meth:`PrintedVolume.load`,
-:meth:`ReachabilityMap.load`, :meth:`RobotModel.load`); this module only composes them.
+:meth:`ReachabilityMap.load`, :meth:`RobotModel.load`); this module only composes them, and keeps
+the last loaded inputs per process (:func:`load_inputs_cached`) for the tcpp, smooth and regions
+stages, whose workers plan several layers from the same files.
 """
 
 from __future__ import annotations
@@ -56,3 +58,23 @@ def load_inputs(
     volume = PrintedVolume.load(volume_path)
     footprint = build_footprint(volume, model.base_size_m, spec)
     return PlanInputs(task, model, reach, footprint, spec)
+
+
+# The last loaded inputs of this process, keyed by the (immutable) files and the validity spec: a
+# worker that plans several layers reads the files and builds the footprint map once.
+_LOADED: dict = {}
+
+
+def load_inputs_cached(task_dir: str | Path, irm_dir: str | Path, robot_dir: str | Path, spec: ValiditySpec) -> PlanInputs:
+    """:func:`load_inputs` of the artifact folders of the task (task and printed volume), the
+    reachability map and the robot, reusing this process's last result for the same folders and spec."""
+    from armstone.reach import ReachabilityMap
+    from armstone.robot import RobotModel
+    from armstone.task import PrintedVolume, PrintTask
+
+    key = (str(task_dir), str(irm_dir), str(robot_dir), spec)
+    if key not in _LOADED:
+        _LOADED.clear()
+        _LOADED[key] = load_inputs(Path(task_dir) / PrintTask.FILE, Path(task_dir) / PrintedVolume.FILE,
+                                   Path(irm_dir) / ReachabilityMap.FILE, Path(robot_dir) / RobotModel.FILE, spec)
+    return _LOADED[key]

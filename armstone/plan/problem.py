@@ -18,7 +18,8 @@ from armstone.plan.track import LayerTrack
 from armstone.plan.validity import FootprintLookup, MotionChecker, ReachLookup, TaskValidity
 
 if TYPE_CHECKING:
-    from armstone.task import FootprintMap, Layer, PrintedVolume, PrintTask
+    from armstone.task import Layer, PrintedVolume, PrintTask
+    from armstone.task.footprint import FootprintMap
 
 _SPEC_FORMAT = "armstone.plan.ValiditySpec/1"
 
@@ -74,8 +75,10 @@ def build_footprint(volume: PrintedVolume, base_size_m: np.ndarray, spec: Validi
     """The footprint map of the robot's base box (grown by the margin) over the whole print."""
     length = float(base_size_m[0]) + 2.0 * spec.footprint_margin_m
     width = float(base_size_m[1]) + 2.0 * spec.footprint_margin_m
-    return volume.footprint_map(length, width, spec.footprint_resolution_m, margin_m=1.0,
-                                yaw_bins=spec.footprint_yaw_bins)
+    from armstone.task.footprint import FootprintMap
+
+    return FootprintMap.build(volume, length, width, spec.footprint_resolution_m, margin_m=1.0,
+                              yaw_bins=spec.footprint_yaw_bins)
 
 
 def task_problems(

@@ -252,6 +252,7 @@ def build_reachability_map(
         setting is out of range, or the resolution needs more memory than is available.
     """
     from armstone.robot.hulls import HullSet
+    from armstone.robot.kinematics import ArmKinematics
     from armstone.robot.proxies import CapsuleSet
 
     t0 = time.perf_counter()
@@ -262,7 +263,7 @@ def build_reachability_map(
         raise InputError("resolution_m must be positive", key="resolution_m")
     if not 0 <= s.cone_half_angle_rad < math.pi / 2:
         raise InputError("cone_half_angle_rad must be in [0, pi/2)", key="cone_half_angle_rad")
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     yaw_sign = check_symmetry(model, kin)
     caps = CapsuleSet.from_model(model, kin, segments=s.proxy_segments)
     hulls = HullSet.from_model(model, kin, caps) if s.exact_collisions else None

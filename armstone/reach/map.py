@@ -196,6 +196,20 @@ class ReachabilityMap:
         return np.stack([bx, by, yaw], axis=1)
 
     # ------------------------------------------------------------------ persistence
+    #: The file this class owns in an artifact's folder.
+    FILE = "rm.npz"
+
+    def save_dir(self, directory: str | Path) -> Path:
+        """Write the reachability map into ``directory`` as :attr:`FILE`; returns the file's path."""
+        path = Path(directory) / self.FILE
+        self.save(path)
+        return path
+
+    @classmethod
+    def load_dir(cls, directory: str | Path) -> ReachabilityMap:
+        """Read the reachability map that :meth:`save_dir` wrote into ``directory``."""
+        return cls.load(Path(directory) / cls.FILE)
+
     def save(self, path: str | Path) -> Path:
         """Write ``rm.npz`` (grids, directions, mount, settings and stats as JSON)."""
         path = Path(path)

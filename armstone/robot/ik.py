@@ -32,6 +32,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armstone.robot.kinematics import ArmKinematics
+
 if TYPE_CHECKING:
     from armstone.robot.model import RobotModel
 
@@ -126,7 +128,7 @@ class NozzleIK:
         self.pos_tol_m, self.axis_tol_rad = pos_tol_m, axis_tol_rad
         self.max_iters, self.restarts, self.seed = max_iters, restarts, seed
         self.candidate_seeds = candidate_seeds
-        self._kin = model.arm_kinematics()
+        self._kin = ArmKinematics.from_model(model)
         self.self_collision = self_collision
         flags = 0 if self_collision else placo.Flags.ignore_collisions
         self.robot = placo.RobotWrapper(str(model.urdf_path), flags)
@@ -328,21 +330,3 @@ class NozzleIK:
         Rt = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # base2world rotation
         p = Rt @ (np.asarray(p_world, float) - [x, y, 0.0])
         return self.solve(p, Rt @ np.asarray(axis_world, float), q0)
-
-    def solve_many(self, p_base: np.ndarray, axis_base: np.ndarray = (0.0, 0.0, -1.0)) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`solve` for many targets, one after the other.
-
-        Parameters
-        ----------
-        p_base : array-like, shape (n, 3)
-        axis_base : array-like, shape (3,) or (n, 3)
-
-        Returns
-        -------
-        q : ndarray, shape (n, n_joints)
-        success : ndarray of bool, shape (n,)
-        """
-        P = np.asarray(p_base, float).reshape(-1, 3)
-        A = np.broadcast_to(np.asarray(axis_base, float), P.shape)
-        out = [self.solve(p, a) for p, a in zip(P, A)]
-        return np.array([r.q for r in out]), np.array([r.success for r in out])

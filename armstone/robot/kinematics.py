@@ -274,7 +274,7 @@ class WholeBodyKinematics:
 
     @classmethod
     def from_model(cls, model: RobotModel) -> WholeBodyKinematics:
-        return cls(model.arm_kinematics(), model.base2arm)
+        return cls(ArmKinematics.from_model(model), model.base2arm)
 
     def world2arm(self, base_xyyaw: np.ndarray) -> np.ndarray:
         """Pose of the arm base in the world. (..., 3) -> (..., 4, 4)."""

@@ -15,14 +15,11 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from armstone.errors import InputError
-
-if TYPE_CHECKING:
-    from armstone.robot.kinematics import ArmKinematics
 
 FORMAT = "armstone.robot/1"
 
@@ -111,12 +108,6 @@ class RobotModel:
         T[2, 3] = 0.5 * self.base_size_m[2]
         return T
 
-    def arm_kinematics(self) -> ArmKinematics:
-        """Batched numpy FK of ``arm2nozzle`` built from this URDF's joint chain."""
-        from armstone.robot.kinematics import ArmKinematics
-
-        return ArmKinematics.from_model(self)
-
     def pinocchio_model(self, floating_base: bool = False) -> Any:
         """``pinocchio.Model`` of the URDF (fixed base, or with a free-flyer root when asked)."""
         import pinocchio as pin
@@ -162,6 +153,20 @@ class RobotModel:
             "base_omega_max_radps": float(self.base_omega_max_radps),
             "collision_pairs": [list(p) for p in self.collision_pairs],
         }
+
+    #: The file this class owns in an artifact's folder.
+    FILE = "robot.json"
+
+    def save_dir(self, directory: str | Path) -> Path:
+        """Write the robot into ``directory`` as :attr:`FILE`; returns the file's path."""
+        path = Path(directory) / self.FILE
+        self.save(path)
+        return path
+
+    @classmethod
+    def load_dir(cls, directory: str | Path) -> RobotModel:
+        """Read the robot that :meth:`save_dir` wrote into ``directory``."""
+        return cls.load(Path(directory) / cls.FILE)
 
     def save(self, path: str | Path) -> Path:
         """Write ``robot.json`` (the URDF path stored relative to the JSON's folder when inside it)."""

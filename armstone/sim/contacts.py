@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from armstone.task.footprint import FootprintMap
 from armstone.task.volume import PrintedVolume
 
 #: Cells and yaw bins of the conservative prefilter (coarse: it only decides which poses to count).
@@ -53,7 +54,7 @@ def footprint_contacts(
     # The footprint map is conservative (it never calls a touching pose free), so only the poses it
     # flags need the exact count; the rest are free. This keeps memory flat: a ball query of every
     # pose against a whole layer stack of 100 Hz beads would hold millions of indices at once.
-    fmap = volume.footprint_map(size_xy_m[0], size_xy_m[1], resolution_m=_MAP_RESOLUTION_M, yaw_bins=_MAP_YAW_BINS)
+    fmap = FootprintMap.build(volume, size_xy_m[0], size_xy_m[1], resolution_m=_MAP_RESOLUTION_M, yaw_bins=_MAP_YAW_BINS)
     flagged = np.flatnonzero(fmap.collides(base[:, 0], base[:, 1], base[:, 2], now))
     if len(flagged) == 0:
         return counts

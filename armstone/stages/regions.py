@@ -47,12 +47,13 @@ def run(ctx: StageContext[RegionsConfig]) -> dict[str, float]:
     from armstone.plan.problem import ValiditySpec
     from armstone.plan.reference import BaseReference
     from armstone.plan.regions import feasible_regions
-    from armstone.stages.tcpp import input_paths, load_plan_inputs, write_path_png
+    from armstone.plan.inputs import load_inputs_cached
+    from armstone.viz.plan_plot import plot_layer_of_task
 
     cfg = ctx.config
     smooth = ctx.input("smooth")
     spec = ValiditySpec.load(smooth.path("validity.json"))
-    inputs = load_plan_inputs(input_paths(ctx), spec)
+    inputs = load_inputs_cached(*(ctx.input(n).checked_dir() for n in ("task", "irm", "robot")), spec)
     task, model = inputs.task, inputs.model
     metrics: dict[str, float] = {}
     with ctx.progress.task("layers", total=task.n_layers, unit="layer") as bar:
@@ -66,8 +67,8 @@ def run(ctx: StageContext[RegionsConfig]) -> dict[str, float]:
                 reg.save(unit.path("regions.npz"))
                 unit.save_json("stats.json", reg.stats)
                 if cfg.plot:
-                    write_path_png(unit.path("regions.png"), task, L, ref.nodes, ref.xyyaw, (reg.r_minus, reg.r_plus),
-                                   None, model, cfg.plot_dpi)
+                    plot_layer_of_task(unit.path("regions.png"), task, L, ref.nodes, ref.xyyaw,
+                                       (reg.r_minus, reg.r_plus), None, model.base_size_m, cfg.plot_dpi)
                 unit.commit(metrics=reg.stats)
             metrics.update({f"layer{L}.{k}": float(v) for k, v in unit.metrics.items()})
             bar.advance()

@@ -98,13 +98,13 @@ def run(ctx: StageContext[RobotConfig]) -> dict[str, float]:
     import numpy as np
 
     from armstone.robot.assemble import assemble_robot
-    from armstone.robot.kinematics import WholeBodyKinematics
+    from armstone.robot.kinematics import ArmKinematics, WholeBodyKinematics
 
     spec = ctx.config.model_dump()
     if ctx.config.arm.urdf_file:
         spec["arm"]["urdf"] = ctx.config.arm.urdf_file
     model = assemble_robot(spec, ctx.out.dir)
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     home = WholeBodyKinematics.from_model(model).world2nozzle(np.zeros(3), model.q_home)
     reach = float(sum(np.linalg.norm(o[:3, 3]) for o in kin.joint_origins[2:]) + np.linalg.norm(kin.tip[:3, 3]))
     summary = {

@@ -38,12 +38,13 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
     from armstone.plan.path import BasePath
     from armstone.plan.problem import ValiditySpec, path_checks
     from armstone.plan.smoothing import SmoothSettings, smooth_layer, smoothing_rng
-    from armstone.stages.tcpp import input_paths, load_plan_inputs, write_path_png
+    from armstone.plan.inputs import load_inputs_cached
+    from armstone.viz.plan_plot import plot_layer_of_task
 
     cfg = ctx.config
     tcpp = ctx.input("tcpp")
     spec = ValiditySpec.load(tcpp.path("validity.json"))
-    inputs = load_plan_inputs(input_paths(ctx), spec)
+    inputs = load_inputs_cached(*(ctx.input(n).checked_dir() for n in ("task", "irm", "robot")), spec)
     task, model = inputs.task, inputs.model
     settings = SmoothSettings(cfg.shortcut_passes, cfg.relax_radius, cfg.relax_samples, cfg.relax_passes, cfg.rate_hz,
                               tuple(cfg.distance_weights))
@@ -62,8 +63,8 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
                 m = {**ref.stats, **path_checks(ref.nodes, problem, checker, cfg.clearance_step_m, cfg.clearance_max_m)}
                 unit.save_json("stats.json", m)
                 if cfg.plot:
-                    write_path_png(unit.path("reference.png"), task, L, ref.nodes, ref.xyyaw, None,
-                                   paths[L].nodes, model, cfg.plot_dpi)
+                    plot_layer_of_task(unit.path("reference.png"), task, L, ref.nodes, ref.xyyaw, None,
+                                       paths[L].nodes, model.base_size_m, cfg.plot_dpi)
                 # wall-clock seconds: with the checkpoint and in the run's metrics, never in the artifact's files
                 unit.commit(metrics=m, timings=timings)
             metrics.update({f"layer{L}.{k}": float(v) for k, v in unit.metrics.items()})

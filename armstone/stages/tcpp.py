@@ -106,33 +106,12 @@ def validity_spec(cfg: ValidityConfig):
     )
 
 
-# Loaded inputs per process, keyed by the (immutable) artifact files and the validity spec: a
-# worker that plans several layers reads the files and builds the footprint map once.
-_LOADED: dict = {}
+def _input_dirs(ctx: StageContext) -> dict[str, str]:
+    """The checked folders of the task, irm and robot inputs, which planning reads."""
+    return {name: str(ctx.input(name).checked_dir()) for name in ("task", "irm", "robot")}
 
 
-def load_plan_inputs(paths: dict[str, str], spec):
-    """:func:`armstone.plan.inputs.load_inputs` of the artifact files, once per process."""
-    from armstone.plan.inputs import load_inputs
-
-    key = (paths["task"], paths["volume"], paths["irm"], paths["robot"], spec)
-    if key not in _LOADED:
-        _LOADED.clear()
-        _LOADED[key] = load_inputs(paths["task"], paths["volume"], paths["irm"], paths["robot"], spec)
-    return _LOADED[key]
-
-
-def input_paths(ctx: StageContext) -> dict[str, str]:
-    """The files planning reads, from the task, irm and robot inputs."""
-    return {
-        "task": str(ctx.input("task").path("task.npz")),
-        "volume": str(ctx.input("task").path("volume.npz")),
-        "irm": str(ctx.input("irm").path("rm.npz")),
-        "robot": str(ctx.input("robot").path("robot.json")),
-    }
-
-
-def raise_stuck(diagnostics, exc, task, model, dpi: int):
+def _raise_stuck(diagnostics, exc, task, model, dpi: int):
     """Draw the spot where planning got stuck and raise the error with the picture's path."""
     from armstone.errors import InputError
     from armstone.viz.plan_plot import plot_stuck
@@ -145,15 +124,6 @@ def raise_stuck(diagnostics, exc, task, model, dpi: int):
     raise InputError(f"task {task.name!r}: {exc.message} Picture of the spot: {png}") from exc
 
 
-def write_path_png(path, task, L: int, nodes, ref_xyyaw, region_bounds, raw_nodes, model, dpi: int) -> None:
-    """The Fig. 6-like top view of layer ``L``; ``region_bounds`` is ``(r_minus, r_plus)`` on ``ref_xyyaw`` or None."""
-    from armstone.viz.plan_plot import plot_layer_plan
-
-    plot_layer_plan(path, L, task.layers[L].xyz_m, [task.layers[j].xyz_m[:, :2] for j in range(L)], nodes,
-                    ref_xyyaw=ref_xyyaw, region_bounds=region_bounds, raw_nodes=raw_nodes,
-                    footprint_m=(float(model.base_size_m[0]), float(model.base_size_m[1])), dpi=dpi)
-
-
 def _plan_job(job: dict):
     """Plan one layer (in a ``ctx.map`` worker): ``("ok", BasePath, checks)`` or ``("stuck", PlanningStuck)``."""
     from armstone.plan.diagnose import PlanningStuck
@@ -161,7 +131,7 @@ def _plan_job(job: dict):
     from armstone.plan.tcpp import TcppSettings, plan_layer
 
     spec = job["spec"]
-    problem = load_plan_inputs(job["paths"], spec).problems([job["layer"]])[job["layer"]]
+    problem = _load(job["paths"], spec).problems([job["layer"]])[job["layer"]]
     checker = problem.checker(spec.resolution_m, spec.resolution_rad)
     try:
         path = plan_layer(problem, checker, TcppSettings(**job["planner"]), job["seed"])
@@ -171,16 +141,23 @@ def _plan_job(job: dict):
     return ("ok", path, checks)
 
 
+def _load(dirs: dict[str, str], spec):
+    from armstone.plan.inputs import load_inputs_cached
+
+    return load_inputs_cached(dirs["task"], dirs["irm"], dirs["robot"], spec)
+
+
 def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
     from armstone.plan.path import BasePath
     from armstone.plan.tcpp import TcppSettings
+    from armstone.viz.plan_plot import plot_layer_of_task
 
     cfg = ctx.config
     spec = validity_spec(cfg.validity)
-    paths = input_paths(ctx)
+    paths = _input_dirs(ctx)
     # Files, mount, reach at every layer's height and a print point without any valid base pose
     # are all found here, before any planning.
-    inputs = load_plan_inputs(paths, spec)
+    inputs = _load(paths, spec)
     task, model = inputs.task, inputs.model
     planner = cfg.planner.model_dump()
     planner["distance_weights"] = tuple(planner["distance_weights"])
@@ -201,14 +178,15 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
             for job, result in zip(batch, ctx.map(_plan_job, batch)):
                 L = job["layer"]
                 if result[0] == "stuck":
-                    raise_stuck(ctx.diagnostics, result[1], task, model, cfg.plot.dpi)
+                    _raise_stuck(ctx.diagnostics, result[1], task, model, cfg.plot.dpi)
                 _, path, checks = result
                 unit = ctx.units[f"layer{L}"]
                 path.save(unit.path("nodes.npz"))
                 m = {**path.stats, **checks}
                 unit.save_json("stats.json", m)
                 if cfg.plot.enabled:
-                    write_path_png(unit.path("path.png"), task, L, path.nodes, None, None, None, model, cfg.plot.dpi)
+                    plot_layer_of_task(unit.path("path.png"), task, L, path.nodes, None, None, None,
+                                       model.base_size_m, cfg.plot.dpi)
                 unit.commit(metrics=m, timings=path.timings)
                 ctx.log.info("layer %d: %d nodes, first solution after %.2f s, planning %.2f s", L,
                              len(path.nodes), path.timings["time_to_first_s"], path.timings["planning_time_s"])
@@ -246,7 +224,7 @@ def _precheck(ctx: StageContext, cfg: TcppConfig, inputs, settings) -> None:
         try:
             find_stuck(L, p.track, p.bounds, p.validity, settings, inputs.spec.resolution_m, rng, mode="precheck")
         except PlanningStuck as exc:
-            raise_stuck(ctx.diagnostics, exc, inputs.task, inputs.model, cfg.plot.dpi)
+            _raise_stuck(ctx.diagnostics, exc, inputs.task, inputs.model, cfg.plot.dpi)
 
 
 def _transits(cfg: TcppConfig, inputs, layer_paths):

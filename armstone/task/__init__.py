@@ -7,7 +7,7 @@ Public API (stable names; see each module for details):
 - builders: :func:`bowtie_task`, :func:`sine_task`, :func:`parametric_task`,
   :func:`armstone.task.gcode_task.gcode_task` (with :func:`armstone.task.gcode.read_gcode`),
   :func:`armstone.task.mesh_task.mesh_task`
-- :class:`armstone.task.mesh_export.TriMesh` from :meth:`PrintedVolume.to_mesh`
+- :class:`armstone.task.mesh_export.TriMesh` from :func:`armstone.task.mesh_export.volume_mesh`
 
 Only numpy is imported here; scipy, shapely, trimesh and manifold3d load inside the functions
 that need them.

@@ -65,7 +65,7 @@ class _Bin:
 class FootprintMap:
     """Earliest print order under a rectangular footprint, per heading bin and lattice cell.
 
-    Build with :meth:`build` (or :meth:`PrintedVolume.footprint_map`).
+    Build with :meth:`build`.
 
     Attributes
     ----------

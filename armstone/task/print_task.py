@@ -84,6 +84,20 @@ class PrintTask:
         return np.stack([allxyz.min(axis=0), allxyz.max(axis=0)])
 
     # ------------------------------------------------------------------ file format
+    #: The file this class owns in an artifact's folder.
+    FILE = "task.npz"
+
+    def save_dir(self, directory: str | Path) -> Path:
+        """Write the print task into ``directory`` as :attr:`FILE`; returns the file's path."""
+        path = Path(directory) / self.FILE
+        self.save(path)
+        return path
+
+    @classmethod
+    def load_dir(cls, directory: str | Path) -> PrintTask:
+        """Read the print task that :meth:`save_dir` wrote into ``directory``."""
+        return cls.load(Path(directory) / cls.FILE)
+
     def save(self, path: str | Path) -> None:
         """Write the task as an uncompressed ``.npz`` (arrays per layer plus a JSON header)."""
         header = {

@@ -2,8 +2,9 @@
 
 A :class:`PrintedVolume` is the list of beads laid so far, each a nozzle path with its print order
 and extruding flags, a bead width and a layer thickness. From it come the planner's fast
-collision query (:meth:`PrintedVolume.footprint_map`) and meshes for the simulator and for
-viewing (:meth:`PrintedVolume.to_mesh`).
+collision query (:meth:`armstone.task.footprint.FootprintMap.build`) and meshes for the simulator
+and for viewing (:func:`armstone.task.mesh_export.volume_mesh`); those modules import this one, never
+the other way round.
 """
 
 from __future__ import annotations
@@ -19,8 +20,6 @@ import numpy as np
 from armstone.task.layer import ORDER_STRIDE
 
 if TYPE_CHECKING:
-    from armstone.task.footprint import FootprintMap
-    from armstone.task.mesh_export import TriMesh
     from armstone.task.print_task import PrintTask
 
 FORMAT_VERSION = 1
@@ -192,26 +191,21 @@ class PrintedVolume:
         r = self.width_m / 2
         return np.stack([pts.min(axis=0) - r, pts.max(axis=0) + r])
 
-    def footprint_map(
-        self,
-        length_m: float,
-        width_m: float,
-        resolution_m: float = 0.01,
-        margin_m: float = 1.0,
-        yaw_bins: int = 90,
-    ) -> FootprintMap:
-        """The planner's collision query for a rectangular base footprint; see :class:`FootprintMap`."""
-        from armstone.task.footprint import FootprintMap
-
-        return FootprintMap.build(self, length_m, width_m, resolution_m, margin_m, yaw_bins)
-
-    def to_mesh(self, upto_order: float | None = None) -> TriMesh:
-        """Beads as extruded offset polygons, one body per layer, concatenated; see :mod:`mesh_export`."""
-        from armstone.task.mesh_export import volume_mesh
-
-        return volume_mesh(self, upto_order)
-
     # ---------------------------------------------------------------- file format
+    #: The file this class owns in an artifact's folder.
+    FILE = "volume.npz"
+
+    def save_dir(self, directory: str | Path) -> Path:
+        """Write the printed volume into ``directory`` as :attr:`FILE`; returns the file's path."""
+        path = Path(directory) / self.FILE
+        self.save(path)
+        return path
+
+    @classmethod
+    def load_dir(cls, directory: str | Path) -> PrintedVolume:
+        """Read the printed volume that :meth:`save_dir` wrote into ``directory``."""
+        return cls.load(Path(directory) / cls.FILE)
+
     def save(self, path: str | Path) -> None:
         """Write ``volume.npz``."""
         header = {

@@ -158,3 +158,13 @@ def plot_stuck(
         ax.set_title(f"Layer {layer + 1} stuck at s = {s_m:.3f} m ({reason})")
         fig.legend(loc="outside lower center", ncols=3, fontsize=7)
     return path
+
+
+def plot_layer_of_task(path: str | Path, task, L: int, nodes: np.ndarray, ref_xyyaw: np.ndarray | None,
+                       region_bounds: tuple[np.ndarray, np.ndarray] | None, raw_nodes: np.ndarray | None,
+                       base_size_m: np.ndarray, dpi: int) -> None:
+    """:func:`plot_layer_plan` of layer ``L`` of ``task`` (a :class:`armstone.task.PrintTask`) over the
+    layers printed before it; ``region_bounds`` is ``(r_minus, r_plus)`` on ``ref_xyyaw`` or None."""
+    plot_layer_plan(path, L, task.layers[L].xyz_m, [task.layers[j].xyz_m[:, :2] for j in range(L)], nodes,
+                    ref_xyyaw=ref_xyyaw, region_bounds=region_bounds, raw_nodes=raw_nodes,
+                    footprint_m=(float(base_size_m[0]), float(base_size_m[1])), dpi=dpi)

@@ -93,13 +93,14 @@ def wall_bead_xyz(centre, radius: float, avoid_xyz: np.ndarray, strip: float, pi
 def corridor_footprint(xyz, s, wall=None, base=(0.8, 0.62)):
     """The real footprint map of the corridor's bead (layer ``1 if wall else 0``) over an optional wall (layer 0)."""
     from armstone.task import Bead, PrintedVolume
+    from armstone.task.footprint import FootprintMap
 
     beads = []
     if wall is not None:
         wxyz, ws, wext = wall
         beads.append(Bead(0, wxyz, ws, wext, z_bottom_m=0.0, height_m=0.006))
     beads.append(Bead(len(beads), xyz, s, np.ones(len(s), bool), z_bottom_m=0.0, height_m=0.006))
-    return PrintedVolume(beads, 0.006).footprint_map(base[0], base[1], 0.01, 1.0)
+    return FootprintMap.build(PrintedVolume(beads, 0.006), base[0], base[1], 0.01, 1.0)
 
 
 def corridor_problem(length_m: float = 2.0, ri_bound: float = 0.4, resolution_m: float = 0.02,

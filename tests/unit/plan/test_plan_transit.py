@@ -10,6 +10,7 @@ from armstone.plan.tcpp import seeds_for
 from armstone.plan.transit import FootprintClear, TransitSettings, plan_transit
 from armstone.plan.validity import MotionChecker
 from armstone.task import Bead, PrintedVolume, order
+from armstone.task.footprint import FootprintMap
 
 
 def _map(xy):
@@ -17,7 +18,7 @@ def _map(xy):
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
     xyz = np.column_stack([xy, np.full(len(xy), 0.01)])
     bead = Bead(0, xyz, s, np.ones(len(s), bool), z_bottom_m=0.0, height_m=0.006)
-    return PrintedVolume([bead], 0.006).footprint_map(0.8, 0.62, 0.01, 1.0)
+    return FootprintMap.build(PrintedVolume([bead], 0.006), 0.8, 0.62, 0.01, 1.0)
 
 
 def _line(a, b, n=400):

@@ -13,6 +13,7 @@ from armstone.reach.build import MapSettings, build_reachability_map, diverse_se
 from armstone.reach.layers import shared_seeds
 from armstone.reach.orientations import orientation_matrices
 from armstone.robot.hulls import HullSet, exact_contact
+from armstone.robot.kinematics import ArmKinematics
 from armstone.robot.proxies import CapsuleSet
 
 from reach_test_paths import ROOT, SMALL
@@ -21,7 +22,7 @@ from reach_test_paths import ROOT, SMALL
 def brute_force_ri(model, rm, which, voxel, rng, seeds=48):
     """RI of one voxel from scratch: every (direction, yaw) turned to the voxel's azimuth, full 6-D
     IK from many random seeds, contact checked exactly (as placo) where the arm really is."""
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     caps = CapsuleSet.from_model(model, kin)
     hulls = HullSet.from_model(model, kin, caps)
     centre = rm.origin_m + (np.asarray(voxel) + 0.5) * rm.resolution_m

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from armstone.robot.batch_ik import solve_axis_ik
+from armstone.robot.kinematics import ArmKinematics
 
 
 def test_converges_from_nearby_seeds_and_reports_honestly(model):
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     rng = np.random.default_rng(0)
     qt = rng.uniform(model.q_lower, model.q_upper, (2000, kin.n))
     T = kin.fk(qt)
@@ -28,7 +29,7 @@ def test_converges_from_nearby_seeds_and_reports_honestly(model):
 
 
 def test_yaw_is_left_free(model):
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     rng = np.random.default_rng(1)
     qt = rng.uniform(model.q_lower, model.q_upper, (300, kin.n))
     T = kin.fk(qt)
@@ -40,7 +41,7 @@ def test_yaw_is_left_free(model):
 
 
 def test_unreachable_targets_fail(model):
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     p = np.tile([2.0, 0.0, 0.2], (20, 1))
     z = np.tile([0.0, 0.0, -1.0], (20, 1))
     q0 = np.random.default_rng(2).uniform(model.q_lower, model.q_upper, (20, kin.n))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from armstone.robot.distance import segment_box_distance, segment_hits_expanded_box, segment_segment_distance
+from armstone.robot.kinematics import ArmKinematics
 from armstone.robot.proxies import CapsuleSet, fit_capsules, revolved_capsule
 
 
@@ -59,7 +60,7 @@ def test_proxies_never_miss_a_hull_contact(model):
 
     from armstone.robot.collision_pairs import _hull_geometry
 
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     caps = CapsuleSet.from_model(model, kin)
     pm, geom, links = _hull_geometry(model)
     geom.addAllCollisionPairs()

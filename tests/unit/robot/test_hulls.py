@@ -8,12 +8,13 @@ import pytest
 from armstone.robot.batch_ik import solve_axis_ik
 from armstone.robot.distance import segment_segment_distance
 from armstone.robot.hulls import HullSet, _coal_parts, exact_contact, unique_rows
+from armstone.robot.kinematics import ArmKinematics
 from armstone.robot.proxies import CapsuleSet
 
 
 @pytest.fixture(scope="module", params=[1, 2], ids=["1 segment", "2 segments"])
 def sets(model, request):
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     caps = CapsuleSet.from_model(model, kin, segments=request.param)
     return kin, caps, HullSet.from_model(model, kin, caps)
 

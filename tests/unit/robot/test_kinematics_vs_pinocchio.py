@@ -23,7 +23,7 @@ def pin_fixed(model):
 
 def test_arm_fk_and_jacobian_match_pinocchio(model, pin_fixed):
     pin, pm, data = pin_fixed
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     rng = np.random.default_rng(0)
     q = random_q(model, rng, 200)
     T, J = kin.fk_jacobian(q)
@@ -43,7 +43,7 @@ def test_arm_fk_and_jacobian_match_pinocchio(model, pin_fixed):
 
 def test_link_frames_match_pinocchio(model, pin_fixed):
     pin, pm, data = pin_fixed
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     q = random_q(model, np.random.default_rng(1), 50)
     links = kin.fk_links(q)
     assert links.shape == (50, kin.n + 1, 4, 4)
@@ -56,7 +56,7 @@ def test_link_frames_match_pinocchio(model, pin_fixed):
 
 
 def test_batch_shapes_broadcast(model):
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     q = random_q(model, np.random.default_rng(2), 12).reshape(3, 4, 6)
     T, J = kin.fk_jacobian(q)
     assert T.shape == (3, 4, 4, 4) and J.shape == (3, 4, 6, 6)

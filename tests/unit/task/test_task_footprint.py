@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from armstone.task import ORDER_STRIDE, PrintedVolume, footprint, order
+from armstone.task.footprint import FootprintMap
 from armstone.task.outline import arc, bowtie
 from armstone.task.parametric import PAPER_PATTERN, PAPER_PROCESS, parametric_task
 
@@ -42,7 +43,7 @@ def poses(small_volume: PrintedVolume):
 @pytest.mark.parametrize("resolution_m,yaw_bins", [(0.01, 90), (0.02, 45)])
 def test_never_reports_free_where_material_is(small_volume, poses, resolution_m, yaw_bins) -> None:
     x, y, yaw, o, exact = poses
-    fm = small_volume.footprint_map(BASE_L, BASE_W, resolution_m=resolution_m, margin_m=0.5, yaw_bins=yaw_bins)
+    fm = FootprintMap.build(small_volume, BASE_L, BASE_W, resolution_m=resolution_m, margin_m=0.5, yaw_bins=yaw_bins)
     first = fm.first_order(x, y, yaw)
     assert np.all(first <= exact)  # conservative: a lower bound of the exact earliest order
     hits = exact < o
@@ -59,7 +60,7 @@ def test_never_reports_free_where_material_is(small_volume, poses, resolution_m,
 
 def test_scalar_path_matches_vectorised(small_volume, poses) -> None:
     x, y, yaw, *_ = poses
-    fm = small_volume.footprint_map(BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
+    fm = FootprintMap.build(small_volume, BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
     vec = fm.first_order(x, y, yaw)
     sca = np.array([fm.first_order_scalar(float(a), float(b), float(c)) for a, b, c in zip(x, y, yaw)])
     np.testing.assert_array_equal(vec, sca)
@@ -67,19 +68,19 @@ def test_scalar_path_matches_vectorised(small_volume, poses) -> None:
 
 def test_yaw_is_periodic_in_a_half_turn(small_volume, poses) -> None:
     x, y, yaw, *_ = poses
-    fm = small_volume.footprint_map(BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
+    fm = FootprintMap.build(small_volume, BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
     np.testing.assert_array_equal(fm.first_order(x, y, yaw), fm.first_order(x, y, yaw + math.pi))
 
 
 def test_far_away_poses_are_free(small_volume) -> None:
-    fm = small_volume.footprint_map(BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
+    fm = FootprintMap.build(small_volume, BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
     assert np.all(np.isinf(fm.first_order(np.array([50.0, -50.0]), np.array([0.0, 3.0]), np.array([0.0, 1.0]))))
     assert math.isinf(fm.first_order_scalar(50.0, 0.0, 0.3))
 
 
 def test_clearance_is_zero_exactly_on_overlap(small_volume, poses) -> None:
     x, y, yaw, o, exact = poses
-    fm = small_volume.footprint_map(BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
+    fm = FootprintMap.build(small_volume, BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
     cl = fm.clearance(x, y, yaw, o)
     hits = exact < o
     assert np.all(cl[hits] == 0.0)
@@ -96,7 +97,7 @@ def test_clearance_against_an_arc_of_known_radius() -> None:
     xyz = np.column_stack([ring, np.zeros(len(ring))])
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
     vol = PrintedVolume([Bead(0, xyz, s, np.ones(len(s), bool), 0.0, 0.006)], width_m=0.006)
-    fm = vol.footprint_map(BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
+    fm = FootprintMap.build(vol, BASE_L, BASE_W, resolution_m=0.02, yaw_bins=45)
     expected = 1.0 - math.hypot(BASE_L / 2, BASE_W / 2) - 0.003
     got = fm.clearance(np.zeros(3), np.zeros(3), np.array([0.0, 0.7, 2.0]), ORDER_STRIDE)
     np.testing.assert_allclose(got, expected, atol=2e-5)
@@ -128,7 +129,7 @@ def test_segments_cut_at_an_order(small_volume) -> None:
 
 def test_nothing_printed_yet_is_free_everywhere() -> None:
     vol = PrintedVolume.from_beads([], width_m=0.006, layer_height_m=0.006)
-    fm = vol.footprint_map(BASE_L, BASE_W)
+    fm = FootprintMap.build(vol, BASE_L, BASE_W)
     assert np.all(np.isinf(fm.first_order(np.zeros(4), np.arange(4.0), np.zeros(4))))
     assert math.isinf(fm.first_order_scalar(0.0, 0.0, 0.0))
     assert np.all(fm.clearance(np.zeros(2), np.zeros(2), np.zeros(2), 1e9) == 1.0)
