@@ -27,6 +27,7 @@ Times are wall-clock on whatever else the machine runs: quote medians and p99 wi
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -34,6 +35,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT_JSON = ROOT / "tests" / "data" / "armstone_robot" / "robot.json"
+sys.path.insert(0, str(ROOT / "tests" / "unit" / "control"))  # control_loop, control_synthetic (test helpers)
 MODES = ("quadratic", "barrier", "hybrid")
 
 
@@ -53,7 +55,7 @@ def _settings(mode: str, **kw):
 
 
 def _segments():
-    from armstone.control.synthetic import synthetic_reference
+    from control_synthetic import synthetic_reference
 
     return {
         "line": synthetic_reference("line", length_m=0.6),
@@ -96,7 +98,9 @@ class _CPUTimed:
 
 def _loop(robot, kin, limits, ref, settings, settle_s: float = 3.0):
     """Closed loop from a settle period; returns the result, its wall time and the CPU times."""
-    from armstone.control import WholeBodyMPC, run_kinematic_loop
+    from control_loop import run_kinematic_loop
+
+    from armstone.control import WholeBodyMPC
 
     mpc = WholeBodyMPC(kin, limits, settings)
     cpu = _CPUTimed(mpc)

@@ -49,12 +49,12 @@ t_regions_s=None, regions_r=None, region_frame="world", regions_r_minus=None, re
     builds the settings with ``to_settings()``.
 ``ControlDiverged(t_s, what, detail)``
     ``what`` in ``{"state", "solve", "tracking"}``; an :class:`armstone.errors.ArmstoneError`.
-``run_kinematic_loop(mpc, reference, x0, t_start_s, t_end_s, policy_rate_hz=100, mpc_rate_hz=30)``
-    The MPC against its own exact model (no plant): what the tests and the benchmark measure;
-    ``armstone.control.synthetic.synthetic_reference`` builds line, corner and zigzag segments.
+
+The MPC against its own exact model (no plant) and the synthetic line, corner and zigzag segments
+it is measured on are test helpers: ``tests/unit/control/control_loop.py`` and
+``control_synthetic.py`` (``benchmarks/bench_mpc.py`` uses them too).
 """
 
-from armstone.control.closed_loop import KinematicLoopResult, run_kinematic_loop
 from armstone.control.errors import ControlDiverged
 from armstone.control.mpc import WholeBodyMPC
 from armstone.control.policy import Policy, SolveStats
@@ -63,7 +63,6 @@ from armstone.control.settings import MPCSettings, RobotLimits
 
 __all__ = [
     "ControlDiverged",
-    "KinematicLoopResult",
     "MPCReference",
     "MPCSettings",
     "Policy",
@@ -71,5 +70,4 @@ __all__ = [
     "RobotLimits",
     "SolveStats",
     "WholeBodyMPC",
-    "run_kinematic_loop",
 ]

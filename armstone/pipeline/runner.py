@@ -234,6 +234,12 @@ class Runner:
 
         return {slot: ([one(r) for r in ref] if isinstance(ref, list) else one(ref)) for slot, ref in st.inputs.items()}
 
+    def run_decided(self, p: Pipeline, st: ResolvedStage, d: Decision, material: dict[str, Any],
+                    inputs: dict[str, Artifact | list[Artifact]]) -> Artifact:
+        """Run (or reuse, as ``d`` decided) stage ``st`` of ``p`` on ``inputs``, whose key material is
+        ``material``: one stage outside a run folder, as a stage's own tests do."""
+        return self._stage(p, st, d, material, inputs)
+
     def _stage(self, p: Pipeline, st: ResolvedStage, d: Decision, material: dict[str, Any],
                inputs: dict[str, Artifact | list[Artifact]]) -> Artifact:
         short = d.key[:12]

@@ -59,11 +59,6 @@ class BaseReference:
         z = np.zeros_like(half)
         return np.stack([np.cos(half), z, z, np.sin(half)], axis=1)
 
-    def pose_at(self, t_s: np.ndarray) -> np.ndarray:
-        """Base poses ``x, y, yaw`` (n, 3) at times ``t_s`` (n,), linear between samples, clamped at the ends."""
-        t = np.asarray(t_s, dtype=float)
-        return np.stack([np.interp(t, self.t_s, self.xyyaw[:, k]) for k in range(3)], axis=-1)
-
     def velocity(self) -> np.ndarray:
         """Finite-difference velocity ``vx, vy`` (m/s, world) and yaw rate (rad/s), shape (m-1, 3)."""
         return np.diff(self.xyyaw, axis=0) / np.diff(self.t_s)[:, None]

@@ -46,12 +46,6 @@ class UrdfTree:
     links: dict[str, ET.Element] = field(default_factory=dict)
     joints: dict[str, UrdfJoint] = field(default_factory=dict)
 
-    @property
-    def root_link(self) -> str:
-        children = {j.child for j in self.joints.values()}
-        roots = [name for name in self.links if name not in children]
-        return roots[0]
-
     def parent_joint(self, link: str) -> UrdfJoint | None:
         for j in self.joints.values():
             if j.child == link:

@@ -117,11 +117,6 @@ class HolonomicBase:
         self.command_body = np.zeros(3)
 
     @property
-    def wheel_speed_radps(self) -> np.ndarray:
-        """Wheel angular speeds, rad/s. Shape (4,)."""
-        return np.array(self._speed) / self._r
-
-    @property
     def stuck(self) -> np.ndarray:
         """Which wheels are held by static friction. Shape (4,), bool."""
         return np.array(self._stuck)

@@ -177,10 +177,6 @@ class SimTrace:
             raise ValueError(f"frame is 'world' or 'reference', got {frame!r}")
         return d
 
-    def base_error(self, frame: str | None = None) -> np.ndarray:
-        """``|base_true - base_ref|`` per axis, shape (n, 3): :meth:`base_deviation`'s magnitude."""
-        return np.abs(self.base_deviation(frame))
-
     def outside_region(self, frame: str | None = None) -> np.ndarray:
         """Samples where the true base is outside its feasible region on any axis. Shape (n,).
 

@@ -8,7 +8,6 @@ thickness) over the filament's cross-section.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -107,7 +106,3 @@ def gcode_text(
     out += ["M107", "M104 S0", "M140 S0", "M84", ""]
     return "\n".join(out)
 
-
-def write_gcode(task: PrintTask, path: str | Path, dialect: str = "prusaslicer", **kwargs: object) -> None:
-    """Write :func:`gcode_text` to ``path``."""
-    Path(path).write_text(gcode_text(task, dialect, **kwargs))  # type: ignore[arg-type]

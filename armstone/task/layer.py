@@ -137,21 +137,6 @@ class Layer:
         """Global print order of each sample, shape (n,)."""
         return self.index * ORDER_STRIDE + self.s_m
 
-    def position_at(self, s_m: float | np.ndarray) -> np.ndarray:
-        """Nozzle position at arc length ``s_m``, linear between samples, clamped to the layer.
-
-        Parameters
-        ----------
-        s_m : float or array, shape (m,)
-
-        Returns
-        -------
-        ndarray, shape (3,) or (m, 3)
-        """
-        s = np.asarray(s_m, dtype=float)
-        out = np.stack([np.interp(s, self.s_m, self.xyz_m[:, k]) for k in range(3)], axis=-1)
-        return out
-
     def time_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Time from the layer's start at arc length ``s_m`` (linear between samples)."""
         return np.interp(np.asarray(s_m, dtype=float), self.s_m, self.t_s)

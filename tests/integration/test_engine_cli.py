@@ -62,7 +62,7 @@ def test_metrics_check_exits_3_on_regression_and_diff_shows_both(tmp_path: Path,
 def test_run_stage_helper_runs_and_caches(tmp_path: Path) -> None:
     import demo_stages
 
-    from armstone.pipeline.testing import run_stage
+    from stage_runner import run_stage
 
     src = run_stage(demo_stages.SOURCE, {"units": 2, "n": 3}, {}, tmp_path)
     assert src.metrics["count"] == 6.0 and src.exists("u0/x.npz")

@@ -13,10 +13,10 @@ import re
 import numpy as np
 import pytest
 from pydantic import Field
+from stage_runner import run_stage
 
 from armstone.errors import InputError
 from armstone.pipeline.stage import InputSpec, StageConfig, StageDef
-from armstone.pipeline.testing import run_stage
 from armstone.stages.evaluate import STAGE as EVALUATE
 from armstone.stages.report import STAGE as REPORT
 

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from stage_runner import run_stage
 
 from armstone.errors import InputError
 from armstone.pipeline.errors import StageFailed
 from armstone.pipeline.store import Store
-from armstone.pipeline.testing import run_stage
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOT_DIR = ROOT / "tests" / "data" / "armstone_robot"

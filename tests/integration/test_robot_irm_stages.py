@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from stage_runner import run_stage
 
 from armstone.errors import InputError
-from armstone.pipeline.testing import run_stage
 from armstone.reach.map import ReachabilityMap
 from armstone.robot.model import RobotModel
 from armstone.stages.irm import STAGE as IRM

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from stage_runner import run_stage
 
 from armstone.errors import InputError
 from armstone.pipeline.artifact import is_timing_file
 from armstone.pipeline.errors import StageFailed
 from armstone.pipeline.store import Store
-from armstone.pipeline.testing import run_stage
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOT_DIR = ROOT / "tests" / "data" / "armstone_robot"

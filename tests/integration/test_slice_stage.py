@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from stage_runner import run_stage
 
 from armstone.errors import InputError
 from armstone.pipeline.store import Store
-from armstone.pipeline.testing import run_stage
 from armstone.stages.slice import STAGE
 from armstone.task import PrintedVolume, PrintTask, sine_task
 
@@ -40,7 +40,8 @@ def test_sine_stage_writes_the_task_and_its_volume(tmp_path: Path) -> None:
     assert m["print_time_s"] == pytest.approx(m["total_length_m"] / 0.03)
     vol = PrintedVolume.load(art.path("volume.npz"))
     assert len(vol.beads) == 2 and vol.width_m == 0.006
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
+
     scene = trimesh.load(art.path("volume.glb"))
     assert len(scene.geometry) == 2 and all(g.is_watertight for g in scene.geometry.values())
     # same config: the cached artifact; a fresh store: the same bytes
@@ -112,7 +113,8 @@ def _mesh_cfg(path: Path) -> dict:
 
 
 def test_bad_mesh_files(tmp_path: Path) -> None:
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
+
     empty = tmp_path / "empty.stl"
     empty.write_text("solid empty\nendsolid empty\n")
     err = _run_bad(tmp_path / "a", _mesh_cfg(empty))
@@ -207,7 +209,8 @@ def test_a_wrong_unit_is_refused_before_slicing(tmp_path: Path, monkeypatch: pyt
 
 
 def test_metres_read_as_millimetres(tmp_path: Path) -> None:
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
+
     metres = tmp_path / "slab_m.stl"
     trimesh.load(SLAB).apply_scale(1e-3).export(metres)
     cfg = _slab_cfg("mm")

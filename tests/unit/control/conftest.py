@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))  # control_loop, control_synthetic
 
 ROOT = Path(__file__).resolve().parents[3]
 ROBOT_JSON = ROOT / "tests" / "data" / "armstone_robot" / "robot.json"

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import settings_for
+from control_synthetic import synthetic_reference
 
 from armstone.control.costs import WholeBodyCost
 from armstone.control.orientation_error import nozzle_frame_quat_error
-from armstone.control.synthetic import synthetic_reference
 
 CASES = [
     ("quadratic", "two_sided", "world"),

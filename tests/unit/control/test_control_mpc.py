@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import settings_for, start_state
+from control_loop import run_kinematic_loop
+from control_synthetic import synthetic_reference
 
-from armstone.control import ControlDiverged, MPCReference, WholeBodyMPC, run_kinematic_loop
+from armstone.control import ControlDiverged, MPCReference, WholeBodyMPC
 from armstone.control.dynamics import integrate
-from armstone.control.synthetic import synthetic_reference
 
 
 @pytest.fixture(scope="module")

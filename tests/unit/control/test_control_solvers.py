@@ -94,8 +94,7 @@ def test_gains_are_the_sensitivity_of_the_tail_solution():
 def test_qp_backends_agree(backend):
     import qpsolvers
 
-    if backend not in qpsolvers.available_solvers:
-        pytest.skip(f"{backend} is not installed")
+    assert backend in qpsolvers.available_solvers  # both are dependencies (pyproject.toml)
     sub = _subproblem(11, N=15)
     a, c = solve_banded(sub), solve_qp(sub, backend)
     tol = 1e-6 if backend == "clarabel" else 1e-3

@@ -6,7 +6,8 @@ import pytest
 
 from armstone.evaluate.paper import MeasuredLayer, check_claims, paper_reference, table1_comparison
 
-FACTS = Path("/work/shared/docs/paper-facts.md")
+#: The paper's Table I, transcribed apart from the JSON the evaluation reads.
+FACTS = Path(__file__).resolve().parents[3] / "docs" / "paper" / "table1.md"
 
 
 def test_table1_has_the_papers_eleven_rows_with_every_column():
@@ -17,8 +18,7 @@ def test_table1_has_the_papers_eleven_rows_with_every_column():
         assert set(r) == {"layer", "mode", "icp_mm", "mean_mm", "std_mm", "max_mm"}
 
 
-@pytest.mark.skipif(not FACTS.exists(), reason="the shared paper facts are not on this machine")
-def test_table1_matches_the_shared_paper_facts():
+def test_table1_matches_the_transcribed_table():
     label = {"C_b": "quadratic", "B_b": "barrier", "hybrid": "hybrid"}
     facts = {}
     for m in re.finditer(r"\| L(\d) (C_b|B_b|hybrid) \| ([\d.]+) \| ([\d.]+) \(([\d.]+)\) \| ([\d.]+) \|", FACTS.read_text()):

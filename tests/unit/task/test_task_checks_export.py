@@ -42,7 +42,8 @@ def straight_bead(length: float, layer: int = 0) -> Bead:
 
 
 def test_straight_bead_mesh_has_the_analytic_volume(tmp_path) -> None:
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
+
     vol = PrintedVolume([straight_bead(1.0, 0), straight_bead(1.0, 1)], width_m=0.006)
     mesh = volume_mesh(vol)
     parts = mesh.split()

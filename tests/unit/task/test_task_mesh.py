@@ -8,13 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 
 from armstone.errors import InputError
 from armstone.task.mesh_slice import MeshPlacement, layer_heights, load_mesh, slice_mesh
 from armstone.task.mesh_task import mesh_task
 from armstone.task.parametric import PAPER_PATTERN, PAPER_PROCESS
-
-trimesh = pytest.importorskip("trimesh")
 
 SECTIONS = 128
 

@@ -54,7 +54,8 @@ def test_not_finite() -> None:
 
 @pytest.mark.parametrize("suffix,ascii_stl", [("stl", False), ("stl", True), ("obj", False)])
 def test_vertices_read_without_trimesh_match_trimesh(tmp_path, suffix: str, ascii_stl: bool) -> None:
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
+
     from armstone.task.mesh_vertices import read_vertices
 
     mesh = trimesh.creation.annulus(r_min=100, r_max=250, height=30, sections=17).apply_translation([5, -7, 2])

@@ -40,6 +40,6 @@ def run_stage(stage: StageDef, config: dict[str, Any], inputs: dict[str, Artifac
         runner = Runner(store, reporter, executor)
         action = "run" if force or not store.has(key) else "cached"
         decision = Decision(name, stage.name, key, "missing", "forced" if force else "new", action)
-        return runner._stage(pipeline, rs, decision, material, inputs)
+        return runner.run_decided(pipeline, rs, decision, material, inputs)
     finally:
         executor.close()
