@@ -18,7 +18,7 @@ import numpy as np
 
 
 def executed_path(layer, rng: np.random.Generator, lag_s: float, yaw_rad: float, offset_m, noise_m: float):
-    """The layer's design at the reference times, lagged, moved rigidly and noisy; and ref2exec."""
+    """The layer's design at the reference times, lagged, moved rigidly and noisy; and exec2ref."""
     xyz = layer.xyz_m
     s_lag = np.interp(np.clip(layer.t_s - lag_s, 0.0, None), layer.t_s, layer.s_m)
     lagged = np.column_stack([np.interp(s_lag, layer.s_m, xyz[:, k]) for k in range(3)])
@@ -43,7 +43,7 @@ def main() -> None:
 
     layer = bowtie_task(1).layers[0]
     rng = np.random.default_rng(args.seed)
-    exe, ref2exec = executed_path(layer, rng, lag_s=0.25, yaw_rad=np.deg2rad(0.1), offset_m=(0.004, -0.003, -0.002),
+    exe, exec2ref = executed_path(layer, rng, lag_s=0.25, yaw_rad=np.deg2rad(0.1), offset_m=(0.004, -0.003, -0.002),
                                   noise_m=0.0005)
     print(f"layer 1 of the bowtie: {layer.n} points, {layer.length_m:.2f} m; init={args.init}")
     t0 = time.perf_counter()
@@ -54,7 +54,7 @@ def main() -> None:
         t0 = time.perf_counter()
         res = align_path_icp(exe, layer.xyz_m, init=args.init)
         times.append(time.perf_counter() - t0)
-    resid = res.exec2ref @ ref2exec
+    resid = res.ref2exec @ exec2ref
     print(f"ICP evaluation: median {statistics.median(times):.3f} s over {args.repeats} "
           f"(min {min(times):.3f}, max {max(times):.3f}); target < 1 s")
     print(f"time-matched mean error {1e3 * np.linalg.norm(exe - layer.xyz_m, axis=1).mean():.2f} mm, "

@@ -78,8 +78,9 @@ class IcpAlignment:
 
     Attributes
     ----------
-    exec2ref : ndarray, shape (4, 4)
-        Rigid transform taking executed points onto the reference (``p_ref ~ R p_exec + t``).
+    ref2exec : ndarray, shape (4, 4)
+        Pose of the executed path in the reference's frame (docs/dataflow.md: ``a2b`` is the pose
+        of ``b`` in ``a``): it takes executed points onto the reference, ``p_ref ~ R p_exec + t``.
     init : ndarray, shape (4, 4)
         The transform ICP started from.
     distances_m : ndarray, shape (n,)
@@ -94,7 +95,7 @@ class IcpAlignment:
         Centroid of the executed points (where :attr:`shift_m` is measured).
     """
 
-    exec2ref: np.ndarray
+    ref2exec: np.ndarray
     init: np.ndarray
     distances_m: np.ndarray
     fitness: float
@@ -108,11 +109,6 @@ class IcpAlignment:
         return float(self.distances_m.mean()) if self.distances_m.size else float("nan")
 
     @property
-    def translation_m(self) -> np.ndarray:
-        """Translation part of :attr:`exec2ref` (the motion of the world origin), shape (3,), m."""
-        return self.exec2ref[:3, 3].copy()
-
-    @property
     def shift_m(self) -> np.ndarray:
         """How far the alignment moves the executed path's centroid, shape (3,), m.
 
@@ -124,19 +120,19 @@ class IcpAlignment:
     @property
     def rotation_rad(self) -> float:
         """Angle of the alignment's rotation, rad."""
-        c = (np.trace(self.exec2ref[:3, :3]) - 1.0) / 2.0
+        c = (np.trace(self.ref2exec[:3, :3]) - 1.0) / 2.0
         return float(np.arccos(np.clip(c, -1.0, 1.0)))
 
     @property
     def yaw_rad(self) -> float:
         """Rotation about world z of the alignment, rad."""
-        R = self.exec2ref
+        R = self.ref2exec
         return float(np.arctan2(R[1, 0], R[0, 0]))
 
     def apply(self, p: np.ndarray) -> np.ndarray:
-        """``exec2ref`` applied to points (n, 3)."""
+        """``ref2exec`` applied to points (n, 3)."""
         p = np.asarray(p, dtype=np.float64)
-        return p @ self.exec2ref[:3, :3].T + self.exec2ref[:3, 3]
+        return p @ self.ref2exec[:3, :3].T + self.ref2exec[:3, 3]
 
 
 def _cloud(o3d, p: np.ndarray):
@@ -211,7 +207,7 @@ def align_path_icp(
     source.transform(T)
     distances = np.asarray(source.compute_point_cloud_distance(target))
     return IcpAlignment(
-        exec2ref=T,
+        ref2exec=T,
         init=np.asarray(T0).copy(),
         distances_m=distances,
         fitness=float(result.fitness),

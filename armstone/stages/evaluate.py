@@ -273,7 +273,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
                 key="ref_tolerance_m")
         ev.metrics["complete"] = 1.0 if statuses[L].get("status", "complete") == "complete" else 0.0
         if ev.icp is not None:
-            ctx.out.save_npz(f"layer{L}/icp.npz", exec2ref=ev.icp.exec2ref, init=ev.icp.init,
+            ctx.out.save_npz(f"layer{L}/icp.npz", ref2exec=ev.icp.ref2exec, init=ev.icp.init,
                              distances_m=ev.icp.distances_m, index=ev.paired.index)
         p = ev.paired
         aligned = ev.icp.apply(p.exec_xyz) if ev.icp is not None else p.exec_xyz
@@ -307,7 +307,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         "simulate": {"key": sim_art.key, "layers": simulated},
         "inputs": {name: (a.key if not isinstance(a, list) else [x.key for x in a]) for name, a in ctx.inputs.items()},
         "layers": {str(L): {"metrics": ev.metrics, "status": statuses[L],
-                            "exec2ref": ev.icp.exec2ref if ev.icp is not None else None}
+                            "ref2exec": ev.icp.ref2exec if ev.icp is not None else None}
                    for L, ev in result.layers.items()},
         "registration": {str(L): reg.metrics() for L, reg in result.registration.items()},
         "summary": result.summary,
@@ -317,7 +317,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="evaluate",
-    version="3",
+    version="4",  # 4: icp.npz and evaluation.json name the alignment ref2exec (was exec2ref)
     config=EvaluateConfig,
     run=run,
     inputs={

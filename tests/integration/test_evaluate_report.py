@@ -186,7 +186,7 @@ def test_evaluate_measures_a_known_error_and_names_every_metric(store, task):
     for L in (0, 1):
         for f in ("icp.npz", "paired.npz", "spacing.npz", "series.npz"):
             assert ev.exists(f"layer{L}/{f}")
-    T = np.asarray(doc["layers"]["0"]["exec2ref"])
+    T = np.asarray(doc["layers"]["0"]["ref2exec"])
     assert T.shape == (4, 4) and np.allclose(T[3], [0, 0, 0, 1])
 
 

@@ -68,7 +68,7 @@ def executed_layer(
     """A recorder's view of a layer printed with a lag, a rigid error and white noise.
 
     Returns the arrays of :class:`armstone.evaluate.ExecutedLayer` as a dict, and the true
-    rigid transform ``ref2exec`` (4, 4) applied to the lagged path.
+    rigid transform ``exec2ref`` (4, 4) applied to the lagged path.
     """
     rng = rng or np.random.default_rng(0)
     t = np.arange(0.0, path["t"][-1], 1.0 / rate_hz)

@@ -43,11 +43,11 @@ def test_icp_recovers_a_known_rigid_offset_of_a_print_path(bowtie, seed):
     ref = bowtie["xyz"]
     offset = rng.uniform(-0.015, 0.015, 3)  # up to 1.5 lines of infill away
     yaw = rng.uniform(-0.01, 0.01)
-    ref2exec = _rigid(yaw, offset, ref.mean(axis=0))
+    exec2ref = _rigid(yaw, offset, ref.mean(axis=0))
     noise = 0.0005
-    exe = _apply(ref2exec, ref) + rng.normal(0.0, noise, ref.shape)
+    exe = _apply(exec2ref, ref) + rng.normal(0.0, noise, ref.shape)
     res = align_path_icp(exe, ref)
-    residual = res.exec2ref @ ref2exec  # identity when the alignment undoes the offset
+    residual = res.ref2exec @ exec2ref  # identity when the alignment undoes the offset
     assert np.linalg.norm(residual[:3, 3]) < 2e-4
     assert np.arccos(np.clip((np.trace(residual[:3, :3]) - 1) / 2, -1, 1)) < 2e-4
     # what is left is the noise across the path: a 2-D normal's mean norm, sigma * sqrt(pi / 2)
@@ -68,12 +68,12 @@ def test_a_lag_along_the_path_is_matched_away_as_the_paper_reads_its_icp_error(b
 def test_from_the_identity_point_to_point_icp_slides_and_the_time_matched_start_does_not(bowtie):
     """The failure the time-matched start exists for (docs api-notes): same ICP, two starts."""
     ref = bowtie["xyz"]
-    ref2exec = _rigid(0.004, np.array([0.006, -0.004, -0.003]), ref.mean(axis=0))
-    exe = _apply(ref2exec, ref)
+    exec2ref = _rigid(0.004, np.array([0.006, -0.004, -0.003]), ref.mean(axis=0))
+    exe = _apply(exec2ref, ref)
     kw = dict(max_iterations=30)
     timed = align_path_icp(exe, ref, init="time_matched", **kw)
     ident = align_path_icp(exe, ref, init="identity", **kw)
-    err = lambda r: np.linalg.norm((r.exec2ref @ ref2exec)[:3, 3])  # noqa: E731
+    err = lambda r: np.linalg.norm((r.ref2exec @ exec2ref)[:3, 3])  # noqa: E731
     assert err(timed) < 1e-4
     assert err(ident) > 10 * err(timed)
 
@@ -81,7 +81,7 @@ def test_from_the_identity_point_to_point_icp_slides_and_the_time_matched_start_
 def test_identical_paths_align_with_the_identity_and_zero_error(bowtie):
     ref = bowtie["xyz"]
     res = align_path_icp(ref.copy(), ref)
-    np.testing.assert_allclose(res.exec2ref, np.eye(4), atol=1e-9)
+    np.testing.assert_allclose(res.ref2exec, np.eye(4), atol=1e-9)
     assert res.mean_m < 1e-9
     assert res.rotation_rad < 1e-9
 
@@ -99,10 +99,10 @@ def test_icp_recovers_an_offset_of_the_papers_bowtie_layer():
 
     ref = bowtie_task(1).layers[0].xyz_m
     rng = np.random.default_rng(11)
-    ref2exec = _rigid(np.deg2rad(0.3), np.array([0.008, 0.006, -0.004]), ref.mean(axis=0))
-    exe = _apply(ref2exec, ref) + rng.normal(0.0, 0.001, ref.shape)
+    exec2ref = _rigid(np.deg2rad(0.3), np.array([0.008, 0.006, -0.004]), ref.mean(axis=0))
+    exe = _apply(exec2ref, ref) + rng.normal(0.0, 0.001, ref.shape)
     res = align_path_icp(exe, ref)
-    residual = res.exec2ref @ ref2exec
+    residual = res.ref2exec @ exec2ref
     assert np.linalg.norm(residual[:3, 3]) < 2e-4
     # the alignment carries the executed path's centroid back onto the design's
     np.testing.assert_allclose(res.shift_m, ref.mean(axis=0) - exe.mean(axis=0), atol=2e-4)

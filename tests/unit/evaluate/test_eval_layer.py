@@ -36,7 +36,7 @@ def test_a_rigid_offset_shows_in_the_mean_error_and_vanishes_after_icp(band):
     assert m["s_covered_share"] == pytest.approx(1.0, abs=1e-3)
     assert m["ref_mismatch_max_mm"] < 0.5
     assert m["line_spacing_err_mean_mm"] < 0.01  # a rigid shift keeps the infill intact
-    np.testing.assert_allclose(ev.icp.exec2ref @ T, np.eye(4), atol=1e-5)
+    np.testing.assert_allclose(ev.icp.ref2exec @ T, np.eye(4), atol=1e-5)
 
 
 def test_a_lag_is_along_track_and_the_icp_error_stays_small(band):
