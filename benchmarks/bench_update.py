@@ -3,9 +3,8 @@ time <= 0.4 ms an update; 1.4 ms before).
 
     .venv/bin/python benchmarks/bench_update.py [--updates 300]
 
-A closed loop on the kinematic model (the MPC's own plant, ``armstone.control.run_kinematic_loop``
-is not used: each update is timed alone) over a corner at 3 cm/s: warm updates at 30 Hz from the
-plan's own next state. Prints the median and p90 of each update's CPU time (``time.thread_time``)
+Warm updates at 30 Hz along a corner at 3 cm/s, each from the plan's own next state and each
+timed alone. Prints the median and p90 of each update's CPU time (``time.thread_time``)
 and wall time, for ``kernels: numba`` and ``numpy``, and their ratio. Wall times are on a machine
 shared with other sessions: read the CPU figures.
 """
@@ -13,6 +12,7 @@ shared with other sessions: read the CPU figures.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -20,15 +20,16 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "unit" / "control"))  # control_synthetic (a test helper, as bench_mpc.py)
 
 
 def _run(kernels: str, n_updates: int):
     from armstone.control import RobotLimits
     from armstone.control.mpc import WholeBodyMPC
-    from armstone.control.synthetic import synthetic_reference
     from armstone.robot.kinematics import WholeBodyKinematics
     from armstone.robot.model import RobotModel
     from armstone.stages.mpc_config import MPCConfig
+    from control_synthetic import synthetic_reference
 
     robot = RobotModel.load(ROOT / "tests" / "data" / "armstone_robot" / "robot.json")
     settings = replace(MPCConfig(mode="hybrid").to_settings(), kernels=kernels)

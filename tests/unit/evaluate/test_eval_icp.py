@@ -129,6 +129,6 @@ def test_icp_runs_on_the_threads_it_is_given_and_restores_open3d_s_limit(bowtie,
     one = align_path_icp(exe, ref, threads=1)
     two = align_path_icp(exe, ref, threads=2)
     assert seen == [1, 2] and utility.get_max_threads() == 2
-    np.testing.assert_allclose(one.exec2ref, two.exec2ref, atol=1e-12)
+    np.testing.assert_allclose(one.ref2exec, two.ref2exec, atol=1e-12)
     with pytest.raises(ValueError, match="at least 1"):
         align_path_icp(exe, ref, threads=0)
