@@ -196,6 +196,35 @@ def lerp_series(t, inv_span, v, dv, tq):
 
 
 @njit(cache=True)
+def policy_evaluate(t_nodes, x_nom, u_ff, K, u_lower, u_upper, t, x):
+    """:meth:`armstone.control.policy.Policy.evaluate` (its checks stay in Python): the clipped
+    ``u_k + K_k (x - x_nom(t))`` of the interval holding ``t``."""
+    n = u_ff.shape[0]
+    nx = x.shape[0]
+    k = np.searchsorted(t_nodes, t, side="right") - 1
+    k = min(max(k, 0), n - 1)
+    tau = min(max(t - t_nodes[k], 0.0), t_nodes[k + 1] - t_nodes[k])
+    a = 0.5 * u_ff[k, 2] * tau
+    s = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else math.sin(a) / a
+    phi = x_nom[k, 2] + a
+    c, si = math.cos(phi), math.sin(phi)
+    dx = np.empty(nx)
+    for i in range(nx):
+        dx[i] = x[i] - (x_nom[k, i] + u_ff[k, i] * tau)
+    dx[0] = x[0] - (x_nom[k, 0] + tau * s * (c * u_ff[k, 0] - si * u_ff[k, 1]))
+    dx[1] = x[1] - (x_nom[k, 1] + tau * s * (si * u_ff[k, 0] + c * u_ff[k, 1]))
+    dx[2] = (dx[2] + math.pi) % (2.0 * math.pi) - math.pi
+    u = np.empty(nx)
+    for i in range(nx):
+        acc = 0.0
+        for j in range(nx):
+            acc += K[k, i, j] * dx[j]
+        v = u_ff[k, i] + acc
+        u[i] = min(max(v, u_lower[i]), u_upper[i])
+    return u
+
+
+@njit(cache=True)
 def _matmul_into(out, a, b):
     """``out = a @ b`` for square blocks, the inner loop over contiguous columns."""
     n = a.shape[0]
@@ -620,6 +649,7 @@ def warm_up() -> float:
                           np.zeros(3), np.eye(3), np.eye(3), np.zeros(3))
     solve_band(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
     lerp_series(dts.cumsum(), np.ones(N), X[:N], np.ones((N, nx)), dts)
+    policy_evaluate(np.concatenate((np.zeros(1), dts.cumsum())), X, U, A, -np.ones(nx), np.ones(nx), 0.01, x0)
     T = np.broadcast_to(np.eye(4), (N + 1, 4, 4)).copy()
     Jz = np.zeros((N + 1, 6, nx))
     b = np.zeros((N + 1, 3))

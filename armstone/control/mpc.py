@@ -145,7 +145,7 @@ class WholeBodyMPC:
             ee_error_m=float(ev.ee_error_m[0]),
             ee_error_max_m=float(np.max(ev.ee_error_m)),
         )
-        policy = Policy(t_nodes, X, U, step.K, self.u_lower, self.u_upper, stats)
+        policy = Policy(t_nodes, X, U, step.K, self.u_lower, self.u_upper, stats, compiled=s.kernels == "numba")
         self._prev = policy
         self._cold = False
         return policy

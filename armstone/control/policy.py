@@ -83,6 +83,9 @@ class Policy:
     u_lower, u_upper : ndarray, shape (nx,)
         Input bounds the output is clipped to.
     stats : SolveStats
+    compiled : bool
+        :meth:`evaluate` through the compiled kernel (armstone.control.kernels.policy_evaluate):
+        the same arithmetic in one call, for the 100 Hz loop.
     """
 
     def __init__(
@@ -94,6 +97,7 @@ class Policy:
         u_lower: np.ndarray,
         u_upper: np.ndarray,
         stats: SolveStats,
+        compiled: bool = False,
     ) -> None:
         self.t_nodes_s = np.asarray(t_nodes_s, dtype=np.float64)
         self.x_nom = np.asarray(x_nom, dtype=np.float64)
@@ -104,6 +108,11 @@ class Policy:
         self.stats = stats
         self._t = self.t_nodes_s.tolist()
         self._n = self.u_ff.shape[0]
+        self._kernel = None  # armstone.control.kernels.policy_evaluate with ``compiled``
+        if compiled:
+            from armstone.control.kernels import policy_evaluate
+
+            self._kernel = policy_evaluate
 
     @property
     def t_start_s(self) -> float:
@@ -161,6 +170,8 @@ class Policy:
             raise ControlDiverged(
                 t, "state", f"policy evaluated on a state that is not finite or not of shape ({self.x_nom.shape[1]},): {x}"
             )
+        if self._kernel is not None:
+            return self._kernel(self.t_nodes_s, self.x_nom, self.u_ff, self.K, self.u_lower, self.u_upper, t, x)
         k, _ = self._interval(t)
         dx = x - self.nominal_state(t)
         dx[2] = (dx[2] + math.pi) % _TWO_PI - math.pi

@@ -151,3 +151,22 @@ def test_reference_sampling_agrees_with_numpy(seed):
     for name in ("ee_xyz_m", "ee_quat_wxyz", "base_xyyaw", "regions_r_minus", "regions_r_plus", "ee_R"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-12, err_msg=name)
     assert a.regions_symmetric == b.regions_symmetric and a.region_frame == b.region_frame
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_policy_evaluation_agrees_with_numpy(seed):
+    """Inside the horizon, before it and past it (held), across the yaw wrap, clipped or not."""
+    from armstone.control.policy import Policy
+
+    rng = np.random.default_rng(seed)
+    x0, U, dts = _random_plan(rng, N=10)
+    X = rollout(x0, U, dts)
+    X[:, 2] = np.pi - 0.01  # the yaw difference wraps
+    t_nodes = 3.0 + np.concatenate([[0.0], np.cumsum(dts)])
+    K = rng.normal(size=(10, 9, 9))
+    lo, hi = -np.full(9, 0.4), np.full(9, 0.4)
+    a = Policy(t_nodes, X, U, K, lo, hi, None, compiled=True)
+    b = Policy(t_nodes, X, U, K, lo, hi, None)
+    for t in np.concatenate([rng.uniform(t_nodes[0] - 0.5, t_nodes[-1] + 0.5, 40), t_nodes]):
+        x = X[min(int(rng.integers(0, 11)), 10)] + rng.normal(0, 0.02, 9)
+        np.testing.assert_allclose(a.evaluate(t, x), b.evaluate(t, x), rtol=0, atol=1e-12)
