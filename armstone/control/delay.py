@@ -22,7 +22,7 @@ state at ``k + n_a`` for each subsystem (its actuation delay), evaluates the sol
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -195,30 +195,42 @@ class DelayPredictor:
         -------
         ndarray, shape (3 + n,)
         """
+        return self.predict_many(k_now, x_meas, (k_target,), plan)[0]
+
+    def predict_many(self, k_now: int, x_meas: np.ndarray, k_targets: Sequence[int],
+                     plan: Callable[[int], np.ndarray] | None = None) -> list[np.ndarray]:
+        """:meth:`predict` at several target ticks from one reading, bit for bit the same: the
+        base's tick-by-tick motion is integrated once, up to the last target."""
         lat = self.latency
-        x = np.array(x_meas, dtype=np.float64)
         dt = lat.dt_s
-        # The arm: each joint integrates the speed its interface holds, one tick at a time.
-        j0 = max(k_now - lat.arm_measurement, 0)
-        first = j0 - lat.arm_actuation
-        last = k_target - lat.arm_actuation  # commands first .. last - 1 act on ticks j0 .. k_target - 1
-        if last > first:
-            lo = max(first, 0)
-            hi = min(last, self.sent, k_now)
-            if hi > lo:
-                if self.sent - lo > HISTORY_TICKS:
-                    raise ValueError(f"tick {lo} is older than the history ({HISTORY_TICKS} ticks)")
-                s = lo % HISTORY_TICKS
-                x[3:] += dt * self._buf[s:s + hi - lo, 3:].sum(axis=0)
-            for i in range(max(hi, lo), last):
-                x[3:] += dt * np.asarray(self._command(i, plan)[3:])
+        out = []
+        for k_target in k_targets:
+            x = np.array(x_meas, dtype=np.float64)
+            # The arm: each joint integrates the speed its interface holds, one tick at a time.
+            j0 = max(k_now - lat.arm_measurement, 0)
+            first = j0 - lat.arm_actuation
+            last = k_target - lat.arm_actuation  # commands first .. last - 1 act on ticks j0 .. k_target - 1
+            if last > first:
+                lo = max(first, 0)
+                hi = min(last, self.sent, k_now)
+                if hi > lo:
+                    if self.sent - lo > HISTORY_TICKS:
+                        raise ValueError(f"tick {lo} is older than the history ({HISTORY_TICKS} ticks)")
+                    s = lo % HISTORY_TICKS
+                    x[3:] += dt * self._buf[s:s + hi - lo, 3:].sum(axis=0)
+                for i in range(max(hi, lo), last):
+                    x[3:] += dt * np.asarray(self._command(i, plan)[3:])
+            out.append(x)
         # The base: the exact SE(2) motion of the twist its controller holds during each tick.
-        bx, by, th = float(x[0]), float(x[1]), float(x[2])
-        for j in range(max(k_now - lat.base_measurement, 0), k_target):
-            u = self._command(self.held_since(j) - lat.base_actuation, plan)
-            bx, by, th = _integrate_twist(bx, by, th, u[0], u[1], u[2], dt)
-        x[0], x[1], x[2] = bx, by, th
-        return x
+        bx, by, th = float(out[0][0]), float(out[0][1]), float(out[0][2])
+        j = max(k_now - lat.base_measurement, 0)
+        for x, k_target in sorted(zip(out, k_targets), key=lambda pair: pair[1]):
+            while j < k_target:
+                u = self._command(self.held_since(j) - lat.base_actuation, plan)
+                bx, by, th = _integrate_twist(bx, by, th, u[0], u[1], u[2], dt)
+                j += 1
+            x[0], x[1], x[2] = bx, by, th
+        return out
 
 
 def _integrate_twist(x: float, y: float, th: float, vx: float, vy: float, w: float, dt: float):
@@ -264,10 +276,13 @@ class DelayCompensatedPolicy:
         p, lat = self.predictor, self.predictor.latency
         k = p.tick(t_s)
         kb = k + lat.base_actuation
-        u = self.inner.evaluate(p.time(kb), p.predict(k, x_meas, kb, self.plan))
-        if lat.arm_actuation != lat.base_actuation:
+        if lat.arm_actuation == lat.base_actuation:
+            u = self.inner.evaluate(p.time(kb), p.predict(k, x_meas, kb, self.plan))
+        else:
             ka = k + lat.arm_actuation
-            u[3:] = self.inner.evaluate(p.time(ka), p.predict(k, x_meas, ka, self.plan))[3:]
+            xb, xa = p.predict_many(k, x_meas, (kb, ka), self.plan)
+            u = self.inner.evaluate(p.time(kb), xb)
+            u[3:] = self.inner.evaluate(p.time(ka), xa)[3:]
         p.record(k, u)
         p.active = self
         return u

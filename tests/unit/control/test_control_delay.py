@@ -57,9 +57,14 @@ def test_prediction_over_a_pure_delay_is_the_true_state(lat, t0):
     worst = 0.0
     for k in range(n - 20):
         read = np.concatenate([X[max(k - lat.base_measurement, 0), :3], X[max(k - lat.arm_measurement, 0), 3:]])
-        for ahead in (0, 1, lat.compute + max(lat.arm_actuation, lat.base_actuation), 13):
+        aheads = (0, 1, lat.compute + max(lat.arm_actuation, lat.base_actuation), 13)
+        for ahead in aheads:
             got = p.predict(k, read, k + ahead, plan_ahead)
             worst = max(worst, float(np.max(np.abs(got - X[k + ahead]))))
+        # several targets from one reading, in any order: bit for bit the single predictions
+        many = p.predict_many(k, read, [k + a for a in aheads[::-1]], plan_ahead)
+        for a, got in zip(aheads[::-1], many):
+            np.testing.assert_array_equal(got, p.predict(k, read, k + a, plan_ahead))
         p.record(k, U[k])
     assert worst < 1e-12
 
