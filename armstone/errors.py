@@ -59,3 +59,31 @@ class InputError(ArmstoneError):
 
 def _rebuild_input_error(message: str, file: str | None, line: int | None, key: str | None) -> InputError:
     return InputError(message, file=file, line=line, key=key)
+
+
+class ArtifactContentError(ArmstoneError):
+    """A file of an artifact lacks what its class reads: another version wrote it, or none did.
+
+    Parameters
+    ----------
+    what : str
+        The artifact, in words (``"the evaluation of layer 1"``).
+    path : Path
+        The file.
+    key : str or None
+        The missing key; None when the whole file is missing.
+    present : list of str
+        The keys the file has.
+    """
+
+    def __init__(self, what: str, path: Path, key: str | None, present: list[str]) -> None:
+        self.what, self.path, self.key, self.present = what, str(path), key, list(present)
+        if key is None:
+            text = f"{what}: {path} is missing; rerun the stage that makes it"
+        else:
+            text = (f"{what}: {path} has no {key!r} (it has {', '.join(present) or 'nothing'}); it was written "
+                    "by another version of armstone: rerun the stage that makes it")
+        super().__init__(text)
+
+    def __reduce__(self):  # picklable across process pools and Ray
+        return (ArtifactContentError, (self.what, Path(self.path), self.key, self.present))

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from armstone.io.artifact_files import FolderFile, LayerFile, open_npz
+
 _FORMAT = "armstone.plan.BasePath/1"
 _TRANSITS = "armstone.plan.Transits/1"
 
@@ -22,7 +24,7 @@ def _check_nodes(nodes: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class BasePath:
+class BasePath(LayerFile):
     """A layer's base path from TCPP.
 
     Attributes
@@ -41,6 +43,9 @@ class BasePath:
         Wall-clock times of the run that made it (``time_to_first_s``, ``planning_time_s`` ...).
         Not saved: they differ from run to run, and files must not.
     """
+
+    FILE = "nodes.npz"
+    WHAT = "the planned base path"
 
     layer: int
     nodes: np.ndarray
@@ -62,7 +67,7 @@ class BasePath:
 
     @classmethod
     def load(cls, path: str | Path) -> BasePath:
-        with np.load(path, allow_pickle=False) as d:
+        with open_npz(path, cls.WHAT) as d:
             if str(d["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a {_FORMAT} file (format {d['format']!s})")
             return cls(layer=int(d["layer"]), nodes=d["nodes"], stats=json.loads(str(d["stats"])))
@@ -92,8 +97,11 @@ class Transit:
 
 
 @dataclass
-class Transits:
+class Transits(FolderFile):
     """Every transit of a task, in layer order; one file."""
+
+    FILE = "transits.npz"
+    WHAT = "the transits between layers"
 
     items: list[Transit] = field(default_factory=list)
 
@@ -108,7 +116,7 @@ class Transits:
 
     @classmethod
     def load(cls, path: str | Path) -> Transits:
-        with np.load(path, allow_pickle=False) as d:
+        with open_npz(path, cls.WHAT) as d:
             if str(d["format"]) != _TRANSITS:
                 raise ValueError(f"{path}: not a {_TRANSITS} file")
             items = []

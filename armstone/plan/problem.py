@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armstone.io.artifact_files import FolderFile
 from armstone.plan.chart import ChartBounds, reach_box
 from armstone.plan.track import LayerTrack
 from armstone.plan.validity import FootprintLookup, MotionChecker, ReachLookup, TaskValidity
@@ -25,7 +26,7 @@ _SPEC_FORMAT = "armstone.plan.ValiditySpec/1"
 
 
 @dataclass(frozen=True)
-class ValiditySpec:
+class ValiditySpec(FolderFile):
     """What isValid means for a task: set by the tcpp stage, reused unchanged by smooth and regions.
 
     Attributes
@@ -43,6 +44,9 @@ class ValiditySpec:
     track_step_m, anchor_smoothing_m, reach_extent_m, reach_step_m : float
         See :class:`TrackSettings`.
     """
+
+    FILE = "validity.json"
+    WHAT = "isValid's definition"
 
     ri_bound: float = 0.4
     footprint_margin_m: float = 0.02

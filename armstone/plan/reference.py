@@ -15,11 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from armstone.io.artifact_files import LayerFile, open_npz
+
 _FORMAT = "armstone.plan.BaseReference/1"
 
 
 @dataclass
-class BaseReference:
+class BaseReference(LayerFile):
     """A layer's time-stamped base reference.
 
     Attributes
@@ -42,6 +44,9 @@ class BaseReference:
     stats : dict
         Smoothing statistics (floats).
     """
+
+    FILE = "reference.npz"
+    WHAT = "the base reference"
 
     layer: int
     t_s: np.ndarray
@@ -80,7 +85,7 @@ class BaseReference:
 
     @classmethod
     def load(cls, path: str | Path) -> BaseReference:
-        with np.load(path, allow_pickle=False) as d:
+        with open_npz(path, cls.WHAT) as d:
             if str(d["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a {_FORMAT} file")
             return cls(

@@ -29,6 +29,7 @@ from typing import Literal
 
 import numpy as np
 
+from armstone.io.artifact_files import LayerFile, open_npz
 from armstone.plan.validity import StateValidity
 
 _FORMAT = "armstone.plan.FeasibleRegions/2"
@@ -88,7 +89,7 @@ def _interp3(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class FeasibleRegions:
+class FeasibleRegions(LayerFile):
     """Feasible regions of one layer, per node and on the reference's times.
 
     Attributes
@@ -119,6 +120,9 @@ class FeasibleRegions:
         Caps used (m, rad).
     stats : dict of str to float
     """
+
+    FILE = "regions.npz"
+    WHAT = "the feasible regions"
 
     layer: int
     node_s: np.ndarray
@@ -181,7 +185,7 @@ class FeasibleRegions:
     @classmethod
     def load(cls, path: str | Path) -> FeasibleRegions:
         """Read a file written by :meth:`save` (a ``/1`` file, symmetric only, reads as ``"symmetric"``)."""
-        with np.load(path, allow_pickle=False) as d:
+        with open_npz(path, cls.WHAT) as d:
             fmt = str(d["format"])
             if fmt not in (_FORMAT, _FORMAT_V1):
                 raise ValueError(f"{path}: not a {_FORMAT} file")

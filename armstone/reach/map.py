@@ -18,12 +18,13 @@ from typing import Any
 import numpy as np
 
 from armstone.errors import InputError
+from armstone.io.artifact_files import FolderFile, open_npz
 
 FORMAT = "armstone.reach/1"
 SETS = ("all", "print")
 
 
-class ReachabilityMap:
+class ReachabilityMap(FolderFile):
     """RI grids of a robot's arm, with world-frame lookups through the base pose.
 
     Parameters
@@ -43,6 +44,9 @@ class ReachabilityMap:
     settings, stats : dict
         Build settings and measured figures (build time, voxel counts ...).
     """
+
+    FILE = "rm.npz"
+    WHAT = "the reachability map"
 
     def __init__(
         self,
@@ -196,20 +200,6 @@ class ReachabilityMap:
         return np.stack([bx, by, yaw], axis=1)
 
     # ------------------------------------------------------------------ persistence
-    #: The file this class owns in an artifact's folder.
-    FILE = "rm.npz"
-
-    def save_dir(self, directory: str | Path) -> Path:
-        """Write the reachability map into ``directory`` as :attr:`FILE`; returns the file's path."""
-        path = Path(directory) / self.FILE
-        self.save(path)
-        return path
-
-    @classmethod
-    def load_dir(cls, directory: str | Path) -> ReachabilityMap:
-        """Read the reachability map that :meth:`save_dir` wrote into ``directory``."""
-        return cls.load(Path(directory) / cls.FILE)
-
     def save(self, path: str | Path) -> Path:
         """Write ``rm.npz`` (grids, directions, mount, settings and stats as JSON)."""
         path = Path(path)
@@ -234,7 +224,7 @@ class ReachabilityMap:
         """
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as d:
+            with open_npz(path, cls.WHAT) as d:
                 data = {k: d[k] for k in d.files}
         except FileNotFoundError as exc:
             raise InputError("reachability map file does not exist", file=path) from exc

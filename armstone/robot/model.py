@@ -20,12 +20,13 @@ from typing import Any
 import numpy as np
 
 from armstone.errors import InputError
+from armstone.io.artifact_files import FolderFile
 
 FORMAT = "armstone.robot/1"
 
 
 @dataclass
-class RobotModel:
+class RobotModel(FolderFile):
     """A mobile manipulator: planar holonomic base, a serial arm on it, a nozzle on the flange.
 
     Attributes
@@ -66,6 +67,9 @@ class RobotModel:
         Link pairs checked for self-collision (the non-adjacent ones that are not always in contact);
         also written as ``collisions.json`` beside the URDF, which placo reads by itself.
     """
+
+    FILE = "robot.json"
+    WHAT = "the robot"
 
     urdf_path: Path
     name: str
@@ -153,20 +157,6 @@ class RobotModel:
             "base_omega_max_radps": float(self.base_omega_max_radps),
             "collision_pairs": [list(p) for p in self.collision_pairs],
         }
-
-    #: The file this class owns in an artifact's folder.
-    FILE = "robot.json"
-
-    def save_dir(self, directory: str | Path) -> Path:
-        """Write the robot into ``directory`` as :attr:`FILE`; returns the file's path."""
-        path = Path(directory) / self.FILE
-        self.save(path)
-        return path
-
-    @classmethod
-    def load_dir(cls, directory: str | Path) -> RobotModel:
-        """Read the robot that :meth:`save_dir` wrote into ``directory``."""
-        return cls.load(Path(directory) / cls.FILE)
 
     def save(self, path: str | Path) -> Path:
         """Write ``robot.json`` (the URDF path stored relative to the JSON's folder when inside it)."""

@@ -14,13 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
+from armstone.io.artifact_files import LayerFile, open_npz
 from armstone.sim.trace import SimTrace
 
 FORMAT = "armstone.sim.bead/1"
 
 
 @dataclass
-class DepositedBead:
+class DepositedBead(LayerFile):
     """Nozzle samples of one layer.
 
     Attributes
@@ -36,6 +37,9 @@ class DepositedBead:
     extruding : ndarray of bool, shape (n,)
         Material flowed at that sample.
     """
+
+    FILE = "bead.npz"
+    WHAT = "the deposited bead"
 
     layer: int
     t_s: np.ndarray
@@ -75,7 +79,7 @@ class DepositedBead:
     @classmethod
     def load(cls, path: str | Path) -> DepositedBead:
         """Read a file written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as d:
+        with open_npz(Path(path), cls.WHAT) as d:
             fmt = str(d["format"]) if "format" in d.files else None
             if fmt != FORMAT:
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")

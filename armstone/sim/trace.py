@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from armstone.io.artifact_files import LayerFile, open_npz
+
 FORMAT = "armstone.sim.trace/3"
 #: Formats still read: /2 held the wall-clock fields itself; /1 also had one symmetric
 #: ``region_r`` (read as both bounds).
@@ -60,7 +62,7 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class SimTrace:
+class SimTrace(LayerFile):
     """One layer of closed-loop simulation sampled at the policy rate.
 
     Attributes
@@ -110,6 +112,11 @@ class SimTrace:
         ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` (wall-clock: from the timings
         file), rates.
     """
+
+    FILE = "trace.npz"
+    WHAT = "the simulated trace"
+    #: Beside :attr:`FILE`: the wall-clock fields (a timings file: it differs from run to run).
+    TIMINGS_FILE = "timings.npz"
 
     layer: int
     t_s: np.ndarray
@@ -224,6 +231,15 @@ class SimTrace:
         return path
 
     @classmethod
+    def load_layer(cls, directory: str | Path, layer: int) -> SimTrace:
+        """Layer ``layer`` of a simulation's folder, with its wall-clock fields when they are there."""
+        path = cls.layer_path(directory, layer)
+        if not path.is_file():
+            return super().load_layer(directory, layer)  # the error naming the artifact
+        timings = path.with_name(cls.TIMINGS_FILE)
+        return cls.load(path, timings if timings.is_file() else None)
+
+    @classmethod
     def load(cls, path: str | Path, timings_path: str | Path | None = None) -> SimTrace:
         """Read a file written by :meth:`save`, with the wall-clock fields from ``timings_path``
         (NaN without it). A ``trace/2`` file carries them itself; a ``trace/1`` file's symmetric
@@ -234,7 +250,7 @@ class SimTrace:
         ValueError
             If the file is of another format.
         """
-        with np.load(Path(path), allow_pickle=False) as data:
+        with open_npz(Path(path), cls.WHAT) as data:
             fmt = str(data["format"]) if "format" in data.files else None
             if fmt not in (FORMAT, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
@@ -252,7 +268,7 @@ class SimTrace:
             kwargs.setdefault(name, np.full(n, np.nan))
         if fmt == FORMAT:
             if timings_path is not None and Path(timings_path).is_file():
-                with np.load(Path(timings_path), allow_pickle=False) as tim:
+                with open_npz(Path(timings_path), cls.WHAT) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:
                         raise ValueError(f"{timings_path}: expected format {TIMINGS_FORMAT!r}, got {str(tim['format'])!r}")
                     for name in WALL_CLOCK:

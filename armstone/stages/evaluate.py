@@ -151,48 +151,22 @@ def _regions_for(trace, layer: int, regions_art):
     hi = np.asarray(trace.region_r_plus, dtype=np.float64)
     if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)):
         return lo, hi, "simulation"
-    if regions_art is not None and regions_art.exists(f"layer{layer}/regions.npz"):
-        from armstone.plan.regions import FeasibleRegions
+    from armstone.plan.regions import FeasibleRegions
 
-        reg = FeasibleRegions.load(regions_art.path(f"layer{layer}/regions.npz"))
+    if regions_art is not None and FeasibleRegions.has_layer(regions_art.dir, layer):
+        reg = FeasibleRegions.load_layer(regions_art.checked_dir(), layer)
         plan_lo, plan_hi = reg.bounds_at(trace.t_s)
         return (np.where(np.isfinite(lo), lo, plan_lo), np.where(np.isfinite(hi), hi, plan_hi), "regions input")
     return lo, hi, "none"
 
 
-def _json_safe(obj: Any) -> Any:
-    """NaN and infinities as ``null``, so ``evaluation.json`` is strict JSON."""
-    import math
-
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _json_safe(obj.tolist())
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
-
-
 def _planned_path(smooth_art, layer: int):
     """The relaxed base-path nodes ``(k, 2)`` of a layer from the ``smooth`` input, or None."""
-    if smooth_art is None or not smooth_art.exists(f"layer{layer}/reference.npz"):
-        return None
     from armstone.plan.reference import BaseReference
 
-    return BaseReference.load(smooth_art.path(f"layer{layer}/reference.npz")).nodes[:, :2]
-
-
-def _layers_of(art) -> list[int]:
-    out = []
-    for name in art.files():
-        head = name.split("/")[0]
-        if name.endswith("/trace.npz") and head.startswith("layer") and head[5:].isdigit():
-            out.append(int(head[5:]))
-    return sorted(out)
+    if smooth_art is None or not BaseReference.has_layer(smooth_art.dir, layer):
+        return None
+    return BaseReference.load_layer(smooth_art.checked_dir(), layer).nodes[:, :2]
 
 
 def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
@@ -200,24 +174,25 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
 
     from armstone.errors import InputError
     from armstone.evaluate import EvaluationParams, ExecutedLayer, ReferencePath, evaluate_run
+    from armstone.evaluate.files import EvaluationDoc, LayerEvaluationFiles
     from armstone.evaluate.layer import WALL_CLOCK_METRICS
     from armstone.sim.trace import SimTrace
     from armstone.task.print_task import PrintTask
 
     cfg = ctx.config
     task_art, sim_art = ctx.input("task"), ctx.input("simulate")
-    task = PrintTask.load(task_art.path("task.npz"))
-    simulated = _layers_of(sim_art)
+    task = PrintTask.load_dir(task_art.checked_dir())
+    sim_dir = sim_art.checked_dir()
+    simulated = SimTrace.layers(sim_dir)
     wanted = simulated if cfg.layers is None else sorted(cfg.layers)
     missing = [L for L in wanted if L not in simulated]
     if missing:
         raise InputError(f"layers {missing} were not simulated (the simulation has {simulated})", key="layers")
     if not wanted:
-        raise InputError(f"{sim_art!r} holds no layer<L>/trace.npz")
+        raise InputError(f"{sim_art!r} holds no simulated layer")
+
     def trace(L: int) -> SimTrace:
-        timings = f"layer{L}/timings.npz"
-        return SimTrace.load(sim_art.path(f"layer{L}/trace.npz"),
-                             sim_art.path(timings) if sim_art.exists(timings) else None)
+        return SimTrace.load_layer(sim_dir, L)
 
     first = trace(wanted[0])
     labels = run_labels(sim_art.config, first.meta)
@@ -272,18 +247,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
                 f"(tolerance {1e3 * cfg.ref_tolerance_m:.1f} mm): was it simulated from this task ({task_art!r})?",
                 key="ref_tolerance_m")
         ev.metrics["complete"] = 1.0 if statuses[L].get("status", "complete") == "complete" else 0.0
-        if ev.icp is not None:
-            ctx.out.save_npz(f"layer{L}/icp.npz", ref2exec=ev.icp.ref2exec, init=ev.icp.init,
-                             distances_m=ev.icp.distances_m, index=ev.paired.index)
-        p = ev.paired
-        aligned = ev.icp.apply(p.exec_xyz) if ev.icp is not None else p.exec_xyz
-        ctx.out.save_npz(f"layer{L}/paired.npz", index=p.index, ref_xyz=p.ref_xyz, exec_xyz=p.exec_xyz,
-                         aligned_xyz=aligned, t_s=p.t_s)
-        sp = ev.spacing
-        ctx.out.save_npz(f"layer{L}/spacing.npz", index=sp.index, neighbour=sp.neighbour, ref_m=sp.ref_m,
-                         exec_m=sp.exec_m, nominal_m=np.asarray(sp.nominal_m), bead_width_m=np.asarray(sp.bead_width_m))
-        ctx.out.save_npz(f"layer{L}/series.npz", **ev.series, **extra[L])
-        ctx.out.save_npz(f"layer{L}/timings.npz", solve_time_s=solve_times[L])
+        LayerEvaluationFiles.from_evaluation(L, ev, extra[L], solve_times[L]).save(ctx.out.dir)
         ctx.log.info("layer %d (%s): EE %.2f mm mean, ICP %.2f mm", L, labels["mode"],
                      ev.metrics.get("ee_mean_mm", float("nan")), ev.metrics.get("icp_mm", float("nan")))
     result.summary["complete"] = float(all(ev.metrics["complete"] == 1.0 for ev in result.layers.values()))
@@ -293,13 +257,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     layer_walls = {L: {k: ev.metrics.pop(k) for k in WALL_CLOCK_METRICS if k in ev.metrics}
                    for L, ev in result.layers.items()}
     summary_walls = {k: result.summary.pop(k) for k in WALL_CLOCK_METRICS if k in result.summary}
-    ctx.out.save_json("timings.json", _json_safe({
-        "format": "armstone.evaluation-timings/1",
-        "layers": {str(L): m for L, m in layer_walls.items()},
-        "summary": summary_walls,
-    }))
-    ctx.out.save_json("evaluation.json", _json_safe({
-        "format": "armstone.evaluation/1",
+    EvaluationDoc({
         "labels": labels,
         "region_frame": frame,
         "task": {"key": task_art.key, "name": task.name, "bead_width_m": task.bead_width_m,
@@ -311,7 +269,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
                    for L, ev in result.layers.items()},
         "registration": {str(L): reg.metrics() for L, reg in result.registration.items()},
         "summary": result.summary,
-    }))
+    }, {"layers": {str(L): m for L, m in layer_walls.items()}, "summary": summary_walls}).save(ctx.out.dir)
     return flat
 
 

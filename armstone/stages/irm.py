@@ -101,7 +101,7 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     from armstone.viz.reach_plot import plot_arm_plane, plot_horizontal_slices
 
     c = ctx.config
-    robot_json = ctx.input("robot").path("robot.json")
+    robot_json = ctx.input("robot").checked_dir() / RobotModel.FILE
     model = RobotModel.load(robot_json)
     names = [f for f in MapSettings.__dataclass_fields__ if f in IrmConfig.model_fields]
     settings = MapSettings(**{f: getattr(c, f) for f in names})
@@ -122,7 +122,7 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
             if not isinstance(v, np.ndarray):
                 metrics[f"agreement.{k}" if k != "agreement" else "agreement"] = float(v)
         rm.stats.update({"agreement": res["agreement"], "agreement_any": res["agreement_any"]})
-    rm.save(ctx.out.path("rm.npz"))
+    rm.save_dir(ctx.out.dir)
     fp = model.footprint_corners_xy()
     for which in ("print", "all"):
         plot_horizontal_slices(rm, list(c.slice_heights_m), ctx.out.path(f"ri_{which}_slices.png"), which=which,

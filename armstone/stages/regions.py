@@ -46,13 +46,14 @@ class RegionsConfig(StageConfig):
 def run(ctx: StageContext[RegionsConfig]) -> dict[str, float]:
     from armstone.plan.problem import ValiditySpec
     from armstone.plan.reference import BaseReference
-    from armstone.plan.regions import feasible_regions
+    from armstone.plan.regions import FeasibleRegions, feasible_regions
     from armstone.plan.inputs import load_inputs_cached
     from armstone.viz.plan_plot import plot_layer_of_task
 
     cfg = ctx.config
     smooth = ctx.input("smooth")
-    spec = ValiditySpec.load(smooth.path("validity.json"))
+    smooth_dir = smooth.checked_dir()
+    spec = ValiditySpec.load_dir(smooth_dir)
     inputs = load_inputs_cached(*(ctx.input(n).checked_dir() for n in ("task", "irm", "robot")), spec)
     task, model = inputs.task, inputs.model
     metrics: dict[str, float] = {}
@@ -60,11 +61,11 @@ def run(ctx: StageContext[RegionsConfig]) -> dict[str, float]:
         for L in range(task.n_layers):
             unit = ctx.units[f"layer{L}"]
             if not unit.done:
-                ref = BaseReference.load(smooth.path(f"layer{L}/reference.npz"))
+                ref = BaseReference.load_layer(smooth_dir, L)
                 problem = inputs.problems([L])[L]
                 reg = feasible_regions(L, ref.nodes, ref.t_s, ref.s_m, ref.xyyaw, problem.validity, cfg.epsilon_m,
                                        cfg.epsilon_rad, cfg.cap_m, cfg.cap_rad, cfg.extra_spacing_m, cfg.shape)
-                reg.save(unit.path("regions.npz"))
+                reg.save(unit.path(FeasibleRegions.FILE))
                 unit.save_json("stats.json", reg.stats)
                 if cfg.plot:
                     plot_layer_of_task(unit.path("regions.png"), task, L, ref.nodes, ref.xyyaw,

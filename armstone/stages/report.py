@@ -44,29 +44,11 @@ class ReportConfig(StageConfig):
 
 
 def _layer_view(art, L: int, info: dict[str, Any], sim_key: str | None, timings: dict[str, float]):
-    import numpy as np
-
+    from armstone.evaluate.files import LayerEvaluationFiles
     from armstone.viz.report_data import LayerView
 
-    def npz(name: str) -> dict[str, np.ndarray]:
-        return art.load_npz(name) if art.exists(name) else {}
-
-    series, paired, spacing = npz(f"layer{L}/series.npz"), npz(f"layer{L}/paired.npz"), npz(f"layer{L}/spacing.npz")
-    series = {**series, **npz(f"layer{L}/timings.npz")}  # solve times (an older evaluation kept them in series)
-    z3 = np.zeros((0, 3))
-    exec_xyz = paired.get("exec_xyz", z3)
-    return LayerView(
-        index=L, metrics=dict(info.get("metrics", {})), timings=dict(timings), eval_key=art.key, sim_key=sim_key,
-        status=dict(info.get("status", {})),
-        ee_t_s=series.get("ee_t_s", np.zeros(0)), ee_err_m=series.get("ee_err_m", np.zeros(0)),
-        ref_xyz=paired.get("ref_xyz", z3), exec_xyz=exec_xyz,
-        spacing_index=spacing.get("index", np.zeros(0, np.int64)), spacing_exec_m=spacing.get("exec_m", np.zeros(0)),
-        base_t_s=series.get("base_t_s", np.zeros(0)), base_true=series.get("base_true", z3),
-        base_ref=series.get("base_ref", z3), region_r_minus=series.get("region_r_minus", z3),
-        region_r_plus=series.get("region_r_plus", z3),
-        solve_t_s=series.get("solve_t_s", np.zeros(0)), solve_time_s=series.get("solve_time_s", np.zeros(0)),
-        iterations=series.get("iterations", np.zeros(0, np.int64)), bead_xyz=exec_xyz,
-    )
+    files = LayerEvaluationFiles.load(art.checked_dir(), L, what=f"evaluation {art.key[:12]}")
+    return LayerView.from_files(files, L, dict(info["metrics"]), dict(timings), art.key, sim_key, dict(info["status"]))
 
 
 def build_runs(evaluations, simulations) -> list:
@@ -75,14 +57,15 @@ def build_runs(evaluations, simulations) -> list:
     Evaluations sharing mode, localisation and task on disjoint layers join; overlapping ones stay
     apart and get their evaluation's short key in the label.
     """
+    from armstone.evaluate.files import EvaluationDoc
     from armstone.viz.mpl import run_colour
     from armstone.viz.report_data import RunView
 
     sims = {a.key: a for a in simulations}
     groups: dict[tuple[str, str, str], list[RunView]] = {}
     for art in sorted(evaluations, key=lambda a: a.key):
-        doc = art.load_json("evaluation.json")
-        walls = art.load_json("timings.json").get("layers", {}) if art.exists("timings.json") else {}
+        stored = EvaluationDoc.load(art.checked_dir(), what=f"evaluation {art.key[:12]}")
+        doc, walls = stored.doc, stored.timings["layers"]
         lab = doc["labels"]
         sim_key = doc["simulate"]["key"]
         layers = {int(L): _layer_view(art, int(L), info, sim_key, walls.get(L, {}))
@@ -143,7 +126,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
     task_view = None
     task_key = next((k for r in runs for k in r.task_keys if k in tasks), None)
     if task_key is not None:
-        task = PrintTask.load(tasks[task_key].path("task.npz"))
+        task = PrintTask.load_dir(tasks[task_key].checked_dir())
         task_view = TaskView(task.name, task_key, {lay.index: lay.xyz_m[::4, :2] for lay in task.layers},
                              {lay.index: float(np.median(lay.xyz_m[:, 2])) for lay in task.layers},
                              task.bead_width_m, task.layer_height_m)

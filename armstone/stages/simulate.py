@@ -227,16 +227,16 @@ def _layer_reference(task, smooth, regions, L: int):
     from armstone.plan.regions import FeasibleRegions
     from armstone.sim.session import LayerReference
 
-    name = f"layer{L}/reference.npz"
-    if not smooth.exists(name):
-        raise InputError(f"{smooth!r} has no base reference for layer {L} ({name})", key="layers")
-    base = BaseReference.load(smooth.path(name))
+    if not BaseReference.has_layer(smooth.dir, L):
+        raise InputError(f"{smooth!r} has no base reference for layer {L} "
+                         f"({BaseReference.layer_path('', L)})", key="layers")
+    base = BaseReference.load_layer(smooth.checked_dir(), L)
     reg_t = reg_lo = reg_hi = None
     if regions is not None:
-        rname = f"layer{L}/regions.npz"
-        if not regions.exists(rname):
-            raise InputError(f"{regions!r} has no feasible regions for layer {L} ({rname})", key="layers")
-        reg = FeasibleRegions.load(regions.path(rname))
+        if not FeasibleRegions.has_layer(regions.dir, L):
+            raise InputError(f"{regions!r} has no feasible regions for layer {L} "
+                             f"({FeasibleRegions.layer_path('', L)})", key="layers")
+        reg = FeasibleRegions.load_layer(regions.checked_dir(), L)
         reg_t, reg_lo, reg_hi = reg.t_s, reg.r_minus, reg.r_plus
     layer = task.layers[L]
     return LayerReference(L, layer.t_s, layer.s_m, layer.xyz_m, layer.quat_wxyz, layer.extruding,
@@ -293,6 +293,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     from armstone.sim.timeline import rate_ticks
     from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
     from armstone.sim.session import write_layer_files
+    from armstone.sim.trace import SimTrace
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
 
@@ -300,11 +301,11 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     rates = LogRates(lg.transform_rate_hz, lg.plot_rate_hz, lg.scene_rate_hz, lg.scene_point_spacing_m, lg.compression,
                      lg.state_rate_hz)
     timings = write_layer_files(
-        trace, ref, trace_path=unit.path("trace.npz"), bead_path=unit.path("bead.npz"),
+        trace, ref, trace_path=unit.path(SimTrace.FILE), bead_path=unit.path(DepositedBead.FILE),
         log_path=unit.path("log.mcap") if lg.mcap else None,
         commands_path=unit.path("commands.csv") if lg.csv else None,
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
-        timings_path=unit.path("timings.npz"),
+        timings_path=unit.path(SimTrace.TIMINGS_FILE),
     )
     beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
     volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
@@ -347,8 +348,8 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     from armstone.task.print_task import PrintTask
 
     cfg = ctx.config
-    task = PrintTask.load(ctx.input("task").path("task.npz"))
-    model = RobotModel.load(ctx.input("robot").path("robot.json"))
+    task = PrintTask.load_dir(ctx.input("task").checked_dir())
+    model = RobotModel.load_dir(ctx.input("robot").checked_dir())
     layers = list(range(task.n_layers)) if cfg.layers is None else list(cfg.layers)
     bad = [L for L in layers if not 0 <= L < task.n_layers]
     if bad or len(set(layers)) != len(layers) or layers != sorted(layers):
@@ -389,7 +390,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(float(refs[L].t_s[-1] - refs[L].t_s[0]))
-            beads[L] = DepositedBead.load(unit.path("bead.npz"))
+            beads[L] = DepositedBead.load(unit.path(DepositedBead.FILE))
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
             ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
     return metrics

@@ -265,8 +265,8 @@ def run(ctx: StageContext[SliceConfig]) -> dict[str, float]:
     check_task(task, cfg, src_file)
     volume = PrintedVolume.from_task(task)
     with ctx.progress.task("outputs", total=4, unit="file") as bar:
-        task.save(ctx.out.path("task.npz"))
-        volume.save(ctx.out.path("volume.npz"))
+        task.save_dir(ctx.out.dir)
+        volume.save_dir(ctx.out.dir)
         bar.advance()
         plot_task_top(task, ctx.out.path("top.png"), dpi=cfg.png_dpi)
         bar.advance()

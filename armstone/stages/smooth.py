@@ -37,18 +37,20 @@ class SmoothConfig(StageConfig):
 def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
     from armstone.plan.path import BasePath
     from armstone.plan.problem import ValiditySpec, path_checks
+    from armstone.plan.reference import BaseReference
     from armstone.plan.smoothing import SmoothSettings, smooth_layer, smoothing_rng
     from armstone.plan.inputs import load_inputs_cached
     from armstone.viz.plan_plot import plot_layer_of_task
 
     cfg = ctx.config
     tcpp = ctx.input("tcpp")
-    spec = ValiditySpec.load(tcpp.path("validity.json"))
+    tcpp_dir = tcpp.checked_dir()
+    spec = ValiditySpec.load_dir(tcpp_dir)
     inputs = load_inputs_cached(*(ctx.input(n).checked_dir() for n in ("task", "irm", "robot")), spec)
     task, model = inputs.task, inputs.model
     settings = SmoothSettings(cfg.shortcut_passes, cfg.relax_radius, cfg.relax_samples, cfg.relax_passes, cfg.rate_hz,
                               tuple(cfg.distance_weights))
-    paths = {L: BasePath.load(tcpp.path(f"layer{L}/nodes.npz")) for L in range(task.n_layers)}
+    paths = {L: BasePath.load_layer(tcpp_dir, L) for L in range(task.n_layers)}
     metrics: dict[str, float] = {}
     with ctx.progress.task("layers", total=task.n_layers, unit="layer") as bar:
         for L in range(task.n_layers):
@@ -59,7 +61,7 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
                 layer = task.layers[L]
                 ref, timings = smooth_layer(L, paths[L].nodes, layer.s_m, layer.t_s, checker, settings,
                                             smoothing_rng(cfg.seed, L))
-                ref.save(unit.path("reference.npz"))
+                ref.save(unit.path(BaseReference.FILE))
                 m = {**ref.stats, **path_checks(ref.nodes, problem, checker, cfg.clearance_step_m, cfg.clearance_max_m)}
                 unit.save_json("stats.json", m)
                 if cfg.plot:
@@ -70,7 +72,7 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
             metrics.update({f"layer{L}.{k}": float(v) for k, v in unit.metrics.items()})
             ctx.timings.update({f"layer{L}.{k}": float(v) for k, v in unit.timings.items()})
             bar.advance()
-    ctx.out.copy_in("validity.json", tcpp.path("validity.json"))
+    ctx.out.copy_in(ValiditySpec.FILE, tcpp_dir / ValiditySpec.FILE)  # passed on to regions, byte for byte
     return metrics
 
 

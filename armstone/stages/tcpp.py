@@ -181,7 +181,7 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
                     _raise_stuck(ctx.diagnostics, result[1], task, model, cfg.plot.dpi)
                 _, path, checks = result
                 unit = ctx.units[f"layer{L}"]
-                path.save(unit.path("nodes.npz"))
+                path.save(unit.path(BasePath.FILE))
                 m = {**path.stats, **checks}
                 unit.save_json("stats.json", m)
                 if cfg.plot.enabled:
@@ -195,12 +195,12 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
     layer_paths = {}
     for L in range(task.n_layers):
         unit = ctx.units[f"layer{L}"]
-        layer_paths[L] = BasePath.load(unit.path("nodes.npz"))
+        layer_paths[L] = BasePath.load(unit.path(BasePath.FILE))
         metrics.update({f"layer{L}.{k}": float(v) for k, v in unit.metrics.items()})
         timings.update({f"layer{L}.{k}": float(v) for k, v in unit.timings.items()})  # reused layers' too
     transits = _transits(cfg, inputs, layer_paths)
-    transits.save(ctx.out.path("transits.npz"))
-    spec.save(ctx.out.path("validity.json"))
+    transits.save_dir(ctx.out.dir)
+    spec.save_dir(ctx.out.dir)
     for t in transits.items:
         metrics.update({f"transit{t.from_layer}.{k}": float(v) for k, v in t.stats.items()})
         timings.update({f"transit{t.from_layer}.{k}": float(v) for k, v in t.timings.items()})

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from armstone.io.artifact_files import FolderFile, open_npz
 from armstone.task.layer import ORDER_STRIDE, Layer
 
 #: Version of the ``task.npz`` layout; :meth:`PrintTask.load` refuses other versions.
@@ -18,7 +19,7 @@ _LAYER_ARRAYS = ("xyz_m", "quat_wxyz", "s_m", "t_s", "extruding", "feature")
 
 
 @dataclass
-class PrintTask:
+class PrintTask(FolderFile):
     """The end-effector reference of a whole print, one :class:`Layer` at a time.
 
     Attributes
@@ -42,6 +43,9 @@ class PrintTask:
     meta : dict
         JSON-able description of where the task came from (source kind, file, counters).
     """
+
+    FILE = "task.npz"
+    WHAT = "the print task"
 
     name: str
     layers: list[Layer]
@@ -84,20 +88,6 @@ class PrintTask:
         return np.stack([allxyz.min(axis=0), allxyz.max(axis=0)])
 
     # ------------------------------------------------------------------ file format
-    #: The file this class owns in an artifact's folder.
-    FILE = "task.npz"
-
-    def save_dir(self, directory: str | Path) -> Path:
-        """Write the print task into ``directory`` as :attr:`FILE`; returns the file's path."""
-        path = Path(directory) / self.FILE
-        self.save(path)
-        return path
-
-    @classmethod
-    def load_dir(cls, directory: str | Path) -> PrintTask:
-        """Read the print task that :meth:`save_dir` wrote into ``directory``."""
-        return cls.load(Path(directory) / cls.FILE)
-
     def save(self, path: str | Path) -> None:
         """Write the task as an uncompressed ``.npz`` (arrays per layer plus a JSON header)."""
         header = {
@@ -126,7 +116,7 @@ class PrintTask:
     @classmethod
     def load(cls, path: str | Path) -> PrintTask:
         """Read a task written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
+        with open_npz(path, cls.WHAT) as data:
             if "header" not in data.files:
                 raise ValueError(f"{path}: not an armstone task file (no header)")
             header = json.loads(str(data["header"]))

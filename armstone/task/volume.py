@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armstone.io.artifact_files import FolderFile, open_npz
 from armstone.task.layer import ORDER_STRIDE
 
 if TYPE_CHECKING:
@@ -91,7 +92,7 @@ class Segments:
         return len(self.order0)
 
 
-class PrintedVolume:
+class PrintedVolume(FolderFile):
     """Beads in print order.
 
     Parameters
@@ -100,6 +101,9 @@ class PrintedVolume:
     width_m : float
         Bead width, metres (the footprint of material is the path dilated by ``width_m / 2``).
     """
+
+    FILE = "volume.npz"
+    WHAT = "the printed volume"
 
     def __init__(self, beads: Sequence[Bead], width_m: float) -> None:
         if width_m <= 0:
@@ -192,20 +196,6 @@ class PrintedVolume:
         return np.stack([pts.min(axis=0) - r, pts.max(axis=0) + r])
 
     # ---------------------------------------------------------------- file format
-    #: The file this class owns in an artifact's folder.
-    FILE = "volume.npz"
-
-    def save_dir(self, directory: str | Path) -> Path:
-        """Write the printed volume into ``directory`` as :attr:`FILE`; returns the file's path."""
-        path = Path(directory) / self.FILE
-        self.save(path)
-        return path
-
-    @classmethod
-    def load_dir(cls, directory: str | Path) -> PrintedVolume:
-        """Read the printed volume that :meth:`save_dir` wrote into ``directory``."""
-        return cls.load(Path(directory) / cls.FILE)
-
     def save(self, path: str | Path) -> None:
         """Write ``volume.npz``."""
         header = {
@@ -225,7 +215,7 @@ class PrintedVolume:
     @classmethod
     def load(cls, path: str | Path) -> PrintedVolume:
         """Read a file written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
+        with open_npz(path, cls.WHAT) as data:
             header = json.loads(str(data["header"])) if "header" in data.files else {}
             if header.get("format") != "armstone.volume" or header.get("version") != FORMAT_VERSION:
                 raise ValueError(f"{path}: not an armstone.volume file of version {FORMAT_VERSION}")

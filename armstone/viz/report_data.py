@@ -7,9 +7,12 @@ them, one layer at a time); the figure and HTML modules read nothing else.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from armstone.evaluate.files import LayerEvaluationFiles
 
 
 @dataclass
@@ -68,6 +71,20 @@ class LayerView:
     solve_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     iterations: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     bead_xyz: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @classmethod
+    def from_files(cls, files: LayerEvaluationFiles, index: int, metrics: dict[str, float], timings: dict[str, float],
+                   eval_key: str, sim_key: str | None, status: dict[str, Any]) -> LayerView:
+        """The view of one evaluated layer's stored arrays (:class:`armstone.evaluate.files.LayerEvaluationFiles`)."""
+        series, paired, spacing = files.series, files.paired, files.spacing
+        return cls(
+            index=index, metrics=metrics, timings=timings, eval_key=eval_key, sim_key=sim_key, status=status,
+            ee_t_s=series["ee_t_s"], ee_err_m=series["ee_err_m"], ref_xyz=paired["ref_xyz"], exec_xyz=paired["exec_xyz"],
+            spacing_index=spacing["index"], spacing_exec_m=spacing["exec_m"], base_t_s=series["base_t_s"],
+            base_true=series["base_true"], base_ref=series["base_ref"], region_r_minus=series["region_r_minus"],
+            region_r_plus=series["region_r_plus"], solve_t_s=series["solve_t_s"], solve_time_s=files.solve_time_s,
+            iterations=series["iterations"], bead_xyz=paired["exec_xyz"],
+        )
 
     @property
     def number(self) -> int:

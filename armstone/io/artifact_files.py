@@ -1,0 +1,161 @@
+"""How the domain classes lay out their files in an artifact's folder, and read them back strictly.
+
+Each class that crosses a stage boundary names its own file (``BaseReference.FILE`` is
+``reference.npz``) and, when it is per layer, keeps it under :func:`layer_dir`; stages only hand
+over folders. Reading goes through :func:`open_npz`, whose missing keys raise
+:class:`armstone.errors.ArtifactContentError` naming the artifact, the file and the key, never a
+``KeyError`` or a silent default.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armstone.errors import ArtifactContentError
+
+
+def layer_dir(layer: int) -> str:
+    """The folder of layer ``layer``'s files inside an artifact (the stages' checkpoint unit)."""
+    return f"layer{int(layer)}"
+
+
+def layer_file(directory: str | Path, layer: int, name: str) -> Path:
+    """``directory / layer<L> / name``."""
+    return Path(directory) / layer_dir(layer) / name
+
+
+def layers_in(directory: str | Path, name: str) -> list[int]:
+    """The layers whose ``layer<L>/name`` exists under ``directory``, ascending."""
+    out = []
+    for p in Path(directory).glob(f"layer*/{name}"):
+        head = p.parent.name
+        if head[5:].isdigit() and p.is_file():
+            out.append(int(head[5:]))
+    return sorted(out)
+
+
+class NpzContent(Mapping[str, np.ndarray]):
+    """The arrays of one ``.npz`` file of an artifact; a missing key names the artifact."""
+
+    def __init__(self, arrays: dict[str, np.ndarray], path: Path, what: str) -> None:
+        self._arrays, self.path, self.what = arrays, path, what
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        try:
+            return self._arrays[key]
+        except KeyError:
+            raise ArtifactContentError(self.what, self.path, key, sorted(self._arrays)) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._arrays)
+
+    def __len__(self) -> int:
+        return len(self._arrays)
+
+    @property
+    def files(self) -> list[str]:
+        """The keys, as ``numpy.lib.npyio.NpzFile.files``."""
+        return list(self._arrays)
+
+    def __enter__(self) -> NpzContent:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def text(self, key: str) -> str:
+        """A 0-d string array as ``str``."""
+        return str(self[key])
+
+    def json(self, key: str) -> Any:
+        """A 0-d string array holding JSON, parsed."""
+        return json.loads(str(self[key]))
+
+
+def open_npz(path: str | Path, what: str) -> NpzContent:
+    """Every array of ``path`` (no pickles), loaded eagerly; ``what`` names the artifact (``"the
+    base reference"``) in the error a missing key raises. Usable in a ``with`` block, as
+    ``numpy.load``; a missing file raises ``FileNotFoundError`` as numpy does."""
+    path = Path(path)
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    return NpzContent(arrays, path, what)
+
+
+class FolderFile:
+    """Mixin of a class stored as one file, :attr:`FILE`, in an artifact's folder.
+
+    The class has ``save(path)`` and a ``load(path)`` classmethod; :attr:`WHAT` names it in errors.
+    """
+
+    FILE: str
+    WHAT: str
+
+    def save_dir(self, directory: str | Path) -> Path:
+        """``save`` into ``directory`` as :attr:`FILE`; returns the file's path."""
+        path = Path(directory) / self.FILE
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.save(path)  # type: ignore[attr-defined]
+        return path
+
+    @classmethod
+    def load_dir(cls, directory: str | Path):
+        """``load`` of :attr:`FILE` in ``directory``; a missing file names the artifact."""
+        path = Path(directory) / cls.FILE
+        if not path.is_file():
+            raise ArtifactContentError(cls.WHAT, path, None, [])
+        return cls.load(path)  # type: ignore[attr-defined]
+
+
+class LayerFile:
+    """Mixin of a class stored per layer, as ``layer<L>/FILE`` in an artifact's folder.
+
+    The class has ``save(path)`` and a ``load(path)`` classmethod; :attr:`WHAT` names it in errors.
+    """
+
+    FILE: str
+    WHAT: str
+
+    @classmethod
+    def layer_path(cls, directory: str | Path, layer: int) -> Path:
+        """Where layer ``layer``'s file is (or goes) under ``directory``."""
+        return layer_file(directory, layer, cls.FILE)
+
+    @classmethod
+    def has_layer(cls, directory: str | Path, layer: int) -> bool:
+        return cls.layer_path(directory, layer).is_file()
+
+    @classmethod
+    def load_layer(cls, directory: str | Path, layer: int):
+        """``load`` of layer ``layer``; a missing file names the artifact and the layer."""
+        path = cls.layer_path(directory, layer)
+        if not path.is_file():
+            raise ArtifactContentError(f"{cls.WHAT} of layer {layer}", path, None, [])
+        return cls.load(path)  # type: ignore[attr-defined]
+
+    @classmethod
+    def layers(cls, directory: str | Path) -> list[int]:
+        """The layers of ``directory`` that have the file, ascending."""
+        return layers_in(directory, cls.FILE)
+
+
+def read_json(path: str | Path, what: str) -> dict[str, Any]:
+    """A JSON object file of an artifact; a missing file names the artifact (the whole file is
+    the artifact's contract here, unlike :func:`open_npz`)."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ArtifactContentError(what, path, None, []) from None
+
+
+def require(doc: Mapping[str, Any], key: str, what: str, path: str | Path) -> Any:
+    """``doc[key]``, or :class:`ArtifactContentError` naming the artifact when it is absent."""
+    if key not in doc:
+        raise ArtifactContentError(what, Path(path), key, sorted(doc))
+    return doc[key]
