@@ -12,11 +12,12 @@ from armstone.plan.reference import BaseReference, motion_stats, time_stamp
 from armstone.plan.relax import relax
 from armstone.plan.shortcut import shortcut
 from armstone.plan.validity import MotionChecker
+from armstone.settings import check_settings, setting
 
 
 @dataclass(frozen=True)
 class SmoothSettings:
-    """Tunables of smoothing (the smooth stage's config documents each).
+    """Tunables of smoothing, each documented below; the smooth stage's config is derived from them.
 
     Attributes
     ----------
@@ -29,12 +30,18 @@ class SmoothSettings:
     distance_weights : tuple of 5 floats
     """
 
-    shortcut_passes: int = 1
-    relax_radius: float = 0.05
-    relax_samples: int = 15
-    relax_passes: int = 10
-    rate_hz: float = 30.0
-    distance_weights: tuple[float, float, float, float, float] = AUTHORS_WEIGHTS
+    shortcut_passes: int = setting(1, ge=0, doc='random sweeps of the shortcut (paper Sec. IV-A: one)')
+    relax_radius: float = setting(0.05, gt=0,
+            doc='relax sampling radius about each node, in m for x, y, s and rad for theta (paper Sec. IV-A: 0.05)')
+    relax_samples: int = setting(15, ge=1, doc='m, relax candidates per node and pass (paper Sec. IV-A: 15)')
+    relax_passes: int = setting(10, ge=0, doc='relax passes (paper Sec. IV-A: ten)')
+    rate_hz: float = setting(30.0, unit="Hz", gt=0,
+            doc='rate of the time-stamped base reference, Hz (paper Sec. III-B: the MPC runs at 30 Hz)')
+    distance_weights: tuple[float, float, float, float, float] = setting(AUTHORS_WEIGHTS,
+            doc="the planner's distance in Eq. 5, weights on x, y, cos theta, sin theta, s (the authors' planner)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
 
 
 def smoothing_rng(seed: int, layer: int) -> np.random.Generator:

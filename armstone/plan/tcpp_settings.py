@@ -7,13 +7,16 @@ calls, can read them without importing the planner.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from armstone.plan.distance import AUTHORS_WEIGHTS
+from armstone.settings import check_settings, setting
 
 
 @dataclass(frozen=True)
 class TcppSettings:
-    """Tunables of one layer's planning; the stage config documents each (configs/tcpp/default.yaml).
+    """Tunables of one layer's planning, each documented below; the tcpp stage's ``planner`` config is
+    derived from these fields (:func:`armstone.pipeline.settings_model.config_model`).
 
     Attributes
     ----------
@@ -47,20 +50,37 @@ class TcppSettings:
         ``"chart"``: OMPL's path length in the chart metric.
     """
 
-    range: float = 1.0
-    goal_bias: float = 0.05
-    rewire_factor: float = 1.1
-    weight_s: float = 0.1
-    weight_offset: float = 1.0
-    weight_yaw: float = 0.3
-    graph_growth: float = 2.0
-    time_limit_s: float = 300.0
-    start_samples: int = 16
-    goal_samples: int = 64
-    sample_batch: int = 512
-    sample_batches: int = 8
-    precheck_step_m: float = 0.1
-    precheck_samples: int = 1
-    frontier_scan_m: float = 1.0
-    distance_weights: tuple[float, float, float, float, float] = AUTHORS_WEIGHTS
-    objective: str = "tcpp"
+    range: float = setting(1.0, gt=0,
+            doc='RRT* steering range in the chart metric (chosen here: 10 m of s or 1 m of base offset per step)')
+    goal_bias: float = setting(0.05, ge=0, le=1, doc="probability of sampling the end-of-layer goal (OMPL's default)")
+    rewire_factor: float = setting(1.1, gt=0, doc="RRT* rewiring factor (OMPL's default)")
+    weight_s: float = setting(0.1, gt=0, doc="chart metric weight on s (the authors' weight on s)")
+    weight_offset: float = setting(1.0, gt=0,
+            doc="chart metric weight on the base offset q, per m (the authors' weight on x, y)")
+    weight_yaw: float = setting(0.3, gt=0,
+            doc="chart metric weight on the relative yaw psi, per rad (the authors' weight on cos/sin theta)")
+    graph_growth: float = setting(2.0, ge=1,
+            doc='after the first solution keep going until the graph has this many times its size (paper Sec. IV-A:'
+                ' doubled)')
+    time_limit_s: float = setting(300.0, unit="s", gt=0,
+            doc='planning time limit per layer, s (chosen here: 10x the 30 s target for a bowtie layer)')
+    start_samples: int = setting(16, ge=1, doc="valid start states drawn at s = 0 as RRT*'s roots (chosen here)")
+    goal_samples: int = setting(64, ge=1,
+            doc="valid states drawn at the layer's end to sample goals from (chosen here)")
+    sample_batch: int = setting(512, ge=1, doc='chart samples per batch when drawing valid states (chosen here)')
+    sample_batches: int = setting(8, ge=1, doc='batches before giving up on a point (chosen here)')
+    precheck_step_m: float = setting(0.1, unit="m", gt=0,
+            doc='before planning, test every this much s for a print point without any valid base pose, m (chosen '
+                'here)')
+    precheck_samples: int = setting(1, ge=1, doc='valid base poses wanted per pre-check point (chosen here)')
+    frontier_scan_m: float = setting(1.0, unit="m", gt=0,
+            doc="after a time-out, how far beyond the tree's front to look for the point that blocks it, m (chosen "
+                'here)')
+    distance_weights: tuple[float, float, float, float, float] = setting(AUTHORS_WEIGHTS,
+            doc="the authors' distance weights on x, y, cos theta, sin theta, s: RRT*'s path cost and the reported "
+                "length (the authors' planner)")
+    objective: Literal["tcpp", "chart"] = setting("tcpp",
+            doc="RRT*'s cost: the authors' distance between base states, or OMPL's chart path length")
+
+    def __post_init__(self) -> None:
+        check_settings(self)

@@ -18,6 +18,7 @@ from armstone.errors import InputError
 from armstone.plan.path import Transit
 from armstone.plan.shortcut import shortcut
 from armstone.plan.validity import COLLISION, FootprintLookup, MotionChecker
+from armstone.settings import check_settings, setting
 
 
 class FootprintClear:
@@ -44,7 +45,8 @@ class FootprintClear:
 
 @dataclass(frozen=True)
 class TransitSettings:
-    """Tunables of a transit (the tcpp stage config documents each).
+    """Tunables of a transit, each documented below; the tcpp stage's ``transit`` config is derived
+    from them (the motion-check steps come from its ``validity``).
 
     Attributes
     ----------
@@ -61,10 +63,14 @@ class TransitSettings:
 
     resolution_m: float = 0.02
     resolution_rad: float = 0.02
-    time_limit_s: float = 30.0
-    range_m: float = 0.5
-    margin_m: float = 1.5
-    shortcut_passes: int = 3
+    time_limit_s: float = setting(30.0, unit="s", gt=0, doc='RRT-Connect time limit per transit, s (chosen here)')
+    range_m: float = setting(0.5, unit="m", gt=0, doc='RRT-Connect steering range, m (chosen here)')
+    margin_m: float = setting(1.5, unit="m", ge=0,
+            doc="planning box: the print's bounds grown by this, m (chosen here: two base lengths)")
+    shortcut_passes: int = setting(3, ge=0, doc='shortcut sweeps over the transit (chosen here)')
+
+    def __post_init__(self) -> None:
+        check_settings(self)
 
 
 def plan_transit(

@@ -14,31 +14,33 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
-from armstone.pipeline.units import Hertz, Metres
+from armstone.pipeline.settings_model import config_model, settings_from
+from armstone.pipeline.stage import InputSpec, StageContext, StageDef
+from armstone.pipeline.units import Metres
+from armstone.plan.smoothing import SmoothSettings
 
 
-class SmoothConfig(StageConfig):
-    """Shortcut, relax and time-stamping of the base paths."""
-
-    seed: int = Field(0, ge=0, description="seed of the visiting orders and relax samples (per layer: (seed, layer))")
-    shortcut_passes: int = Field(1, ge=0, description="random sweeps of the shortcut (paper Sec. IV-A: one)")
-    relax_radius: float = Field(0.05, gt=0, description="relax sampling radius about each node, in m for x, y, s and rad for theta (paper Sec. IV-A: 0.05)")
-    relax_samples: int = Field(15, ge=1, description="m, relax candidates per node and pass (paper Sec. IV-A: 15)")
-    relax_passes: int = Field(10, ge=0, description="relax passes (paper Sec. IV-A: ten)")
-    rate_hz: Hertz = Field(30.0, gt=0, description="rate of the time-stamped base reference, Hz (paper Sec. III-B: the MPC runs at 30 Hz)")
-    distance_weights: tuple[float, float, float, float, float] = Field((1.0, 1.0, 0.3, 0.3, 0.1), description="the planner's distance in Eq. 5, weights on x, y, cos theta, sin theta, s (the authors' planner)")
-    clearance_step_m: Metres = Field(0.2, gt=0, description="exact clearance to printed material is measured at states this far apart in s and base position, m (chosen here: the exact query costs milliseconds a pose; contact itself is checked at every motion-check state)")
-    clearance_max_m: Metres = Field(0.3, gt=0, description="clearance is reported up to this cap, m (chosen here)")
-    plot: bool = Field(True, description="write layer<L>/reference.png")
-    plot_dpi: int = Field(120, ge=30, description="PNG resolution")
+#: Shortcut, relax and time-stamping (armstone.plan.smoothing.SmoothSettings documents each, with its
+#: source), plus the seed, the clearance report and the plot.
+SmoothConfig = config_model(
+    SmoothSettings, "SmoothConfig", __name__, doc="Shortcut, relax and time-stamping of the base paths.",
+    extra={
+        "seed": (int, Field(0, ge=0, description="seed of the visiting orders and relax samples (per layer: (seed, layer))")),
+        "clearance_step_m": (Metres, Field(0.2, gt=0, description="exact clearance to printed material is measured at "
+                             "states this far apart in s and base position, m (chosen here: the exact query costs "
+                             "milliseconds a pose; contact itself is checked at every motion-check state)")),
+        "clearance_max_m": (Metres, Field(0.3, gt=0, description="clearance is reported up to this cap, m (chosen here)")),
+        "plot": (bool, Field(True, description="write layer<L>/reference.png")),
+        "plot_dpi": (int, Field(120, ge=30, description="PNG resolution")),
+    },
+)
 
 
 def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
     from armstone.plan.path import BasePath
     from armstone.plan.problem import ValiditySpec, path_checks
     from armstone.plan.reference import BaseReference
-    from armstone.plan.smoothing import SmoothSettings, smooth_layer, smoothing_rng
+    from armstone.plan.smoothing import smooth_layer, smoothing_rng
     from armstone.plan.inputs import load_inputs_cached
     from armstone.viz.plan_plot import plot_layer_of_task
 
@@ -48,8 +50,7 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
     spec = ValiditySpec.load_dir(tcpp_dir)
     inputs = load_inputs_cached(*(ctx.input(n).checked_dir() for n in ("task", "irm", "robot")), spec)
     task, model = inputs.task, inputs.model
-    settings = SmoothSettings(cfg.shortcut_passes, cfg.relax_radius, cfg.relax_samples, cfg.relax_passes, cfg.rate_hz,
-                              tuple(cfg.distance_weights))
+    settings = settings_from(SmoothSettings, cfg)
     paths = {L: BasePath.load_layer(tcpp_dir, L) for L in range(task.n_layers)}
     metrics: dict[str, float] = {}
     with ctx.progress.task("layers", total=task.n_layers, unit="layer") as bar:

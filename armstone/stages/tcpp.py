@@ -17,12 +17,13 @@ reason (reach, collision, or the time limit) and the path of a PNG of the spot.
 
 from __future__ import annotations
 
-from typing import Literal
-
 from pydantic import Field
 
+from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
-from armstone.pipeline.units import Metres, Radians, Seconds
+from armstone.pipeline.units import Metres, Radians
+from armstone.plan.tcpp_settings import TcppSettings
+from armstone.plan.transit import TransitSettings
 
 
 class ValidityConfig(StageConfig):
@@ -40,35 +41,13 @@ class ValidityConfig(StageConfig):
     reach_step_m: Metres = Field(0.01, gt=0, description="grid step of that search, m (chosen here)")
 
 
-class PlannerConfig(StageConfig):
-    """RRT* in OMPL over the chart s x q x psi (see armstone.plan.space)."""
-
-    range: float = Field(1.0, gt=0, description="RRT* steering range in the chart metric (chosen here: 10 m of s or 1 m of base offset per step)")
-    goal_bias: float = Field(0.05, ge=0, le=1, description="probability of sampling the end-of-layer goal (OMPL's default)")
-    rewire_factor: float = Field(1.1, gt=0, description="RRT* rewiring factor (OMPL's default)")
-    weight_s: float = Field(0.1, gt=0, description="chart metric weight on s (the authors' weight on s)")
-    weight_offset: float = Field(1.0, gt=0, description="chart metric weight on the base offset q, per m (the authors' weight on x, y)")
-    weight_yaw: float = Field(0.3, gt=0, description="chart metric weight on the relative yaw psi, per rad (the authors' weight on cos/sin theta)")
-    distance_weights: tuple[float, float, float, float, float] = Field((1.0, 1.0, 0.3, 0.3, 0.1), description="the authors' distance weights on x, y, cos theta, sin theta, s: RRT*'s path cost and the reported length (the authors' planner)")
-    objective: Literal["tcpp", "chart"] = Field("tcpp", description="RRT*'s cost: the authors' distance between base states, or OMPL's chart path length")
-    graph_growth: float = Field(2.0, ge=1, description="after the first solution keep going until the graph has this many times its size (paper Sec. IV-A: doubled)")
-    time_limit_s: Seconds = Field(300.0, gt=0, description="planning time limit per layer, s (chosen here: 10x the 30 s target for a bowtie layer)")
-    start_samples: int = Field(16, ge=1, description="valid start states drawn at s = 0 as RRT*'s roots (chosen here)")
-    goal_samples: int = Field(64, ge=1, description="valid states drawn at the layer's end to sample goals from (chosen here)")
-    sample_batch: int = Field(512, ge=1, description="chart samples per batch when drawing valid states (chosen here)")
-    sample_batches: int = Field(8, ge=1, description="batches before giving up on a point (chosen here)")
-    precheck_step_m: Metres = Field(0.1, gt=0, description="before planning, test every this much s for a print point without any valid base pose, m (chosen here)")
-    precheck_samples: int = Field(1, ge=1, description="valid base poses wanted per pre-check point (chosen here)")
-    frontier_scan_m: Metres = Field(1.0, gt=0, description="after a time-out, how far beyond the tree's front to look for the point that blocks it, m (chosen here)")
-
-
-class TransitConfig(StageConfig):
-    """The drive between layers: SE(2), the print so far as obstacle."""
-
-    time_limit_s: Seconds = Field(30.0, gt=0, description="RRT-Connect time limit per transit, s (chosen here)")
-    range_m: Metres = Field(0.5, gt=0, description="RRT-Connect steering range, m (chosen here)")
-    margin_m: Metres = Field(1.5, ge=0, description="planning box: the print's bounds grown by this, m (chosen here: two base lengths)")
-    shortcut_passes: int = Field(3, ge=0, description="shortcut sweeps over the transit (chosen here)")
+#: RRT* (armstone.plan.tcpp_settings.TcppSettings documents each key, with its source).
+PlannerConfig = config_model(TcppSettings, "PlannerConfig", __name__,
+                             doc="RRT* in OMPL over the chart s x q x psi (see armstone.plan.space).")
+#: The transits (armstone.plan.transit.TransitSettings); their motion-check steps are validity's.
+TransitConfig = config_model(TransitSettings, "TransitConfig", __name__,
+                             doc="The drive between layers: SE(2), the print so far as obstacle.",
+                             exclude=("resolution_m", "resolution_rad"))
 
 
 class ChecksConfig(StageConfig):
@@ -128,13 +107,13 @@ def _plan_job(job: dict):
     """Plan one layer (in a ``ctx.map`` worker): ``("ok", BasePath, checks)`` or ``("stuck", PlanningStuck)``."""
     from armstone.plan.diagnose import PlanningStuck
     from armstone.plan.problem import path_checks
-    from armstone.plan.tcpp import TcppSettings, plan_layer
+    from armstone.plan.tcpp import plan_layer
 
     spec = job["spec"]
     problem = _load(job["paths"], spec).problems([job["layer"]])[job["layer"]]
     checker = problem.checker(spec.resolution_m, spec.resolution_rad)
     try:
-        path = plan_layer(problem, checker, TcppSettings(**job["planner"]), job["seed"])
+        path = plan_layer(problem, checker, job["planner"], job["seed"])
     except PlanningStuck as exc:
         return ("stuck", exc)
     checks = path_checks(path.nodes, problem, checker, job["clearance_step_m"], job["clearance_max_m"])
@@ -149,7 +128,6 @@ def _load(dirs: dict[str, str], spec):
 
 def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
     from armstone.plan.path import BasePath
-    from armstone.plan.tcpp import TcppSettings
     from armstone.viz.plan_plot import plot_layer_of_task
 
     cfg = ctx.config
@@ -159,9 +137,8 @@ def run(ctx: StageContext[TcppConfig]) -> dict[str, float]:
     # are all found here, before any planning.
     inputs = _load(paths, spec)
     task, model = inputs.task, inputs.model
-    planner = cfg.planner.model_dump()
-    planner["distance_weights"] = tuple(planner["distance_weights"])
-    _precheck(ctx, cfg, inputs, TcppSettings(**planner))
+    planner = settings_from(TcppSettings, cfg.planner)
+    _precheck(ctx, cfg, inputs, planner)
     jobs = [
         {"paths": paths, "spec": spec, "layer": L, "seed": cfg.seed, "planner": planner,
          "clearance_step_m": cfg.checks.clearance_step_m, "clearance_max_m": cfg.checks.clearance_max_m}
@@ -230,11 +207,12 @@ def _precheck(ctx: StageContext, cfg: TcppConfig, inputs, settings) -> None:
 def _transits(cfg: TcppConfig, inputs, layer_paths):
     from armstone.plan.path import Transits
     from armstone.plan.tcpp import seeds_for
-    from armstone.plan.transit import FootprintClear, TransitSettings, plan_transit
+    from armstone.plan.transit import FootprintClear, plan_transit
     from armstone.task import order
 
     spec = inputs.spec
-    settings = TransitSettings(spec.resolution_m, spec.resolution_rad, **cfg.transit.model_dump())
+    settings = settings_from(TransitSettings, cfg.transit, resolution_m=spec.resolution_m,
+                             resolution_rad=spec.resolution_rad)
     lo, hi = inputs.task.bounds_m()[:, :2]
     items = []
     for L in range(inputs.task.n_layers - 1):

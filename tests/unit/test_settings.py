@@ -1,0 +1,80 @@
+"""One settings definition: the domain dataclass's fields carry default, unit, bounds and docs, and the
+stage configs derived from them agree with the domain by construction."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import pytest
+from pydantic import ValidationError
+
+from armstone.pipeline.settings_model import config_model, settings_from
+from armstone.plan.smoothing import SmoothSettings
+from armstone.plan.tcpp_settings import TcppSettings
+from armstone.plan.transit import TransitSettings
+from armstone.reach.build import MapSettings
+from armstone.settings import check_settings, setting
+from armstone.stages.irm import IrmConfig
+from armstone.stages.smooth import SmoothConfig
+from armstone.stages.tcpp import PlannerConfig, TransitConfig
+
+
+@dataclass(frozen=True)
+class _Demo:
+    step_m: float = setting(0.02, unit="m", gt=0, doc="a step, m (chosen here)")
+    count: int = setting(3, ge=1, le=10, doc="how many (chosen here)")
+    weights: tuple[float, float] = setting((1.0, 0.5), ge=0, doc="two weights (chosen here)")
+    scratch: int = 0
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+def test_the_domain_checks_its_own_bounds() -> None:
+    with pytest.raises(ValueError, match=r"_Demo.count = 0: must be ge 1, le 10"):
+        _Demo(count=0)
+    with pytest.raises(ValueError, match="_Demo.weights"):
+        _Demo(weights=(1.0, -1.0))
+    with pytest.raises(ValueError, match="step_m"):
+        _Demo(step_m=float("nan"))
+
+
+def test_a_derived_config_has_the_domains_defaults_units_bounds_and_docs() -> None:
+    Cfg = config_model(_Demo, "DemoConfig", __name__, exclude=("scratch",))
+    assert list(Cfg.model_fields) == ["step_m", "count", "weights"]
+    assert Cfg.model_fields["count"].description == "how many (chosen here)"
+    assert Cfg.model_validate({"step_m": "3 cm"}).step_m == pytest.approx(0.03)
+    with pytest.raises(ValidationError):
+        Cfg.model_validate({"count": 11})
+    with pytest.raises(ValidationError):
+        Cfg.model_validate({"step_m": "3 s"})
+    demo = settings_from(_Demo, Cfg.model_validate({"weights": [2.0, 1.0]}), scratch=7)
+    assert demo == _Demo(weights=(2.0, 1.0), scratch=7)
+
+
+def test_an_undocumented_field_is_refused() -> None:
+    with pytest.raises(TypeError, match="scratch"):
+        config_model(_Demo, "DemoConfig", __name__)
+
+
+def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
+    Other = config_model(_Demo, "Other", __name__, exclude=("scratch", "count"))
+    with pytest.raises(TypeError, match="count"):
+        settings_from(_Demo, Other())
+
+
+@pytest.mark.parametrize("cls, config, excluded", [
+    (MapSettings, IrmConfig, {"memory_limit_bytes"}),
+    (TcppSettings, PlannerConfig, set()),
+    (TransitSettings, TransitConfig, {"resolution_m", "resolution_rad"}),
+    (SmoothSettings, SmoothConfig, set()),
+])
+def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
+    domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
+    for name, f in domain.items():
+        assert name in config.model_fields, f"{config.__name__} lacks {cls.__name__}.{name}"
+        assert config.model_fields[name].description == f.metadata["doc"]
+    defaults = config()
+    built = settings_from(cls, defaults, **{k: getattr(cls(), k) for k in excluded})
+    assert built == cls()  # the stage's defaults are the domain's
