@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from armstone.io.artifact_files import LayerFile, open_npz
+
 FORMAT = "armstone.sim.trace/4"
 #: Formats still read: /3 stored every float as float64; /2 also held the wall-clock fields
 #: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
@@ -75,7 +77,7 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class SimTrace:
+class SimTrace(LayerFile):
     """One layer of closed-loop simulation sampled at the policy rate.
 
     Attributes
@@ -125,6 +127,11 @@ class SimTrace:
         ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` and ``cpu_time_s`` (the
         simulation's wall and CPU time, s: from the timings file), rates.
     """
+
+    FILE = "trace.npz"
+    WHAT = "the simulated trace"
+    #: Beside :attr:`FILE`: the wall-clock fields (a timings file: it differs from run to run).
+    TIMINGS_FILE = "timings.npz"
 
     layer: int
     t_s: np.ndarray
@@ -243,6 +250,15 @@ class SimTrace:
         return path
 
     @classmethod
+    def load_layer(cls, directory: str | Path, layer: int) -> SimTrace:
+        """Layer ``layer`` of a simulation's folder, with its wall-clock fields when they are there."""
+        path = cls.layer_path(directory, layer)
+        if not path.is_file():
+            return super().load_layer(directory, layer)  # the error naming the artifact
+        timings = path.with_name(cls.TIMINGS_FILE)
+        return cls.load(path, timings if timings.is_file() else None)
+
+    @classmethod
     def load(cls, path: str | Path, timings_path: str | Path | None = None) -> SimTrace:
         """Read a file written by :meth:`save`, with the wall-clock fields from ``timings_path``
         (NaN without it). A ``trace/2`` file carries them itself; a ``trace/1`` file's symmetric
@@ -253,7 +269,7 @@ class SimTrace:
         ValueError
             If the file is of another format.
         """
-        with np.load(Path(path), allow_pickle=False) as data:
+        with open_npz(Path(path), cls.WHAT) as data:
             fmt = str(data["format"]) if "format" in data.files else None
             if fmt not in (FORMAT, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
@@ -274,7 +290,7 @@ class SimTrace:
             kwargs.setdefault(name, np.full(n, np.nan))
         if fmt in (FORMAT, _FORMAT_V3):
             if timings_path is not None and Path(timings_path).is_file():
-                with np.load(Path(timings_path), allow_pickle=False) as tim:
+                with open_npz(Path(timings_path), cls.WHAT) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:
                         raise ValueError(f"{timings_path}: expected format {TIMINGS_FORMAT!r}, got {str(tim['format'])!r}")
                     for name in WALL_CLOCK:
