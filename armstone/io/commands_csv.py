@@ -1,7 +1,9 @@
 """The commanded velocity trajectory as CSV: what a real robot would be sent, one row a tick.
 
-Columns: ``t_s``, the base's body velocities ``v_x_mps, v_y_mps, omega_radps`` (base frame) and one
-``qd<i>_radps`` per arm joint. Fixed formatting (``%.9g``) so the same trajectory gives the same bytes.
+The file opens with ``#`` comment lines saying what each column is (:data:`HEADER_COMMENT`), then
+a header row: ``t_s``, the base's body velocities ``v_x_mps, v_y_mps, omega_radps`` (base frame)
+and one ``qd<i>_radps`` per arm joint. Fixed formatting (``%.9g``) so the same trajectory gives the
+same bytes.
 """
 
 from __future__ import annotations
@@ -12,6 +14,17 @@ from pathlib import Path
 import numpy as np
 
 BASE_COLUMNS = ("v_x_mps", "v_y_mps", "omega_radps")
+
+#: The comment block at the top of every file (``#`` lines; ``numpy.loadtxt`` and pandas'
+#: ``comment="#"`` skip them).
+HEADER_COMMENT = """\
+armstone commanded velocities: what the controller sent to the robot, one row per 100 Hz tick.
+t_s: time from the layer start, s.
+v_x_mps, v_y_mps: base linear velocity, m/s, in the base frame (x forward, y left, origin at the
+  centre of the base footprint on the floor; not the world frame).
+omega_radps: base yaw rate about the base z axis (up), rad/s.
+qd<i>_radps: velocity of arm joint i (the URDF's joint order), rad/s.
+Each command takes effect after the loop's actuation delay (simulate config delay.*)."""
 
 
 def command_columns(n_joints: int) -> list[str]:
@@ -35,7 +48,8 @@ def write_commands_csv(path: str | Path, t_s: np.ndarray, u_cmd: np.ndarray) -> 
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     np.savetxt(buf, np.column_stack([t, u]), fmt="%.9g", delimiter=",",
-               header=",".join(command_columns(u.shape[1] - 3)), comments="")
+               header="".join(f"# {ln}\n" for ln in HEADER_COMMENT.splitlines()) + ",".join(command_columns(u.shape[1] - 3)),
+               comments="")
     path.write_text(buf.getvalue())
     return path
 
@@ -44,6 +58,11 @@ def read_commands_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
     """Read a file written by :func:`write_commands_csv`: header names and an (n, k) array."""
     path = Path(path)
     with path.open() as f:
-        header = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        lines = iter(f)
+        line = next(lines)
+        skipped = 1
+        while line.startswith("#"):
+            line, skipped = next(lines), skipped + 1
+        header = line.strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=skipped, ndmin=2)
     return header, data

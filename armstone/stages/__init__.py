@@ -22,6 +22,7 @@ STAGE_MODULES: dict[str, str] = {
     "regions": "armstone.stages.regions",
     "simulate": "armstone.stages.simulate",
     "evaluate": "armstone.stages.evaluate",
+    "export": "armstone.stages.export",
     "report": "armstone.stages.report",
 }
 

@@ -404,7 +404,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="4",
+    version="5",  # 5: commands.csv opens with a comment block (issue 19)
     config=SimulateConfig,
     run=run,
     inputs={

@@ -17,7 +17,11 @@ def test_round_trip_and_header(tmp_path):
     assert header == command_columns(6) == ["t_s", "v_x_mps", "v_y_mps", "omega_radps"] + [f"qd{i}_radps" for i in range(1, 7)]
     np.testing.assert_allclose(data[:, 0], t, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(data[:, 1:], u, rtol=1e-8, atol=1e-12)
-    assert p.read_text().count("\n") == 501
+    text = p.read_text()
+    comment = [ln for ln in text.splitlines() if ln.startswith("# ")]
+    assert text.count("\n") == 501 + len(comment)
+    assert any("base frame" in ln for ln in comment) and any("rad/s" in ln for ln in comment)
+    np.testing.assert_allclose(np.loadtxt(p, delimiter=",", skiprows=len(comment) + 1), data)  # plain readers skip it too
 
 
 def test_same_input_same_bytes(tmp_path):
