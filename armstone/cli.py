@@ -76,6 +76,11 @@ def pipeline_run(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="only errors")] = False,
     store: StoreOpt = None,
     runs_dir: RunsOpt = None,
+    live: Annotated[bool, typer.Option("--live", help="show the simulation live in Foxglove over the SDK's "
+                                       "WebSocket server (off by default; connect to ws://HOST:PORT)")] = False,
+    live_host: Annotated[str, typer.Option("--live-host", help="address the live server listens on "
+                                           "(loopback unless you name another)")] = "127.0.0.1",
+    live_port: Annotated[int, typer.Option("--live-port", help="port of the live server (0: any free port)")] = 8765,
 ) -> None:
     """Run a pipeline: cached stages are skipped, the rest run, each saying why."""
     from armstone.pipeline.progress import Reporter
@@ -86,8 +91,19 @@ def pipeline_run(
     p = _load(pipeline, sets)
     reporter = Reporter(quiet=quiet)
     ex = _executor(executor, workers, address)
-    result = Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only,
-                                                               dry_run=dry_run, runs_dir=runs_dir)
+    if live:
+        from armstone.io.foxglove_live import start_live
+
+        port = start_live(live_host, live_port)
+        typer.echo(f"live view: ws://{live_host}:{port} (Foxglove: Open connection > Foxglove WebSocket)")
+    try:
+        result = Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only,
+                                                                   dry_run=dry_run, runs_dir=runs_dir)
+    finally:
+        if live:
+            from armstone.io.foxglove_live import stop_live
+
+            stop_live()
     broken = broken_requirements({n: st.require for n, st in p.stages.items()}, result.metrics)
     if broken:
         _fail(3, "\n".join(["the run finished, but its results break what the pipeline requires:", *broken]))

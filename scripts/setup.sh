@@ -21,6 +21,20 @@ if [ ! -x /usr/bin/chromium ] && command -v apt-get >/dev/null 2>&1; then
     SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
     $SUDO apt-get install -y -qq chromium >/dev/null 2>&1 || { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq chromium; }
 fi
+# The MCAP test reads every log with Foxglove's own TypeScript reader (@mcap/core, npm), pinned by
+# tests/js/package-lock.json.
+if ! command -v npm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+    echo "setup: installing Debian's nodejs and npm for the MCAP reader test"
+    SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO apt-get install -y -qq nodejs npm >/dev/null 2>&1 || { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq nodejs npm; }
+fi
+jswant=$(cat tests/js/package.json tests/js/package-lock.json | sha256sum | cut -d' ' -f1)
+jsstamp=tests/js/node_modules/.armstone-installed
+if [ ! -f "$jsstamp" ] || [ "$(cat "$jsstamp")" != "$jswant" ]; then
+    echo "setup: installing the MCAP reader test's npm packages into tests/js/node_modules"
+    npm ci --prefix tests/js --no-audit --no-fund --silent
+    echo "$jswant" > "$jsstamp"
+fi
 want=$(cat pyproject.toml requirements.lock | sha256sum | cut -d' ' -f1)
 stamp=.venv/.armstone-installed
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then

@@ -53,5 +53,10 @@ def layer_starts_ns(durations_s: Sequence[float], dt_s: float, start_ns: int) ->
     out, t = [], int(start_ns)
     for d in durations_s:
         out.append(t)
-        t += int(round((float(d) + dt_s) * 1e9))
+        t = next_layer_start_ns(t, d, dt_s)
     return out
+
+
+def next_layer_start_ns(start_ns: int, duration_s: float, dt_s: float) -> int:
+    """Where the layer after one starting at ``start_ns`` and lasting ``duration_s`` starts, ns."""
+    return int(start_ns) + int(round((float(duration_s) + dt_s) * 1e9))

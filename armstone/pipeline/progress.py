@@ -37,6 +37,12 @@ class Bar:
     def advance(self, n: float = 1.0) -> None:
         self.update(self.completed + n)
 
+    def describe(self, desc: str) -> None:
+        """Rename the bar (say which layer is running)."""
+        self.desc = desc
+        if self._task is not None:
+            self.reporter.rich.update(self._task, description=f"  {desc}")
+
     def update(self, completed: float) -> None:
         self.completed = completed
         if self._task is not None:

@@ -1,24 +1,29 @@
 """The MCAP log of one simulated layer, laid out for Foxglove's 3D and Plot panels.
 
-Topics (log time = simulation time from the layer start):
+Written with the Foxglove SDK (:mod:`armstone.io.foxglove_log`): official ``foxglove.*`` protobuf
+schemas, and protobuf ``armstone.*`` messages for the plots. Log times are on the run's timeline:
+``start_ns`` (this layer's start, :mod:`armstone.io.run_clock`) plus the trace's time, so the
+layers of a run follow one another. Topics:
 
+``/robot_description`` (``std_msgs/msg/String``, once)
+    The robot's URDF: Foxglove's 3D panel loads a robot from this topic.
 ``/tf`` (``foxglove.FrameTransforms``, ``transform_rate_hz``)
-    ``world -> base`` (true), ``base -> nozzle`` (true, sag and jitter included),
-    ``world -> base_estimate`` (what the controller saw), ``world -> nozzle_reference``.
-``/scene/reference``, ``/scene/earlier_beads``, ``/scene/robot`` (``foxglove.SceneUpdate``, once at t = 0)
-    The layer's print path and base reference, beads of earlier layers, the base box (locked to
-    ``base``) and the nozzle tip (locked to ``nozzle``).
+    ``world -> base`` (true), ``base -> nozzle_true`` (the true nozzle, sag and jitter included),
+    ``world -> base_estimate`` (what the controller saw), ``world -> nozzle_reference``, and with a
+    robot every URDF joint's ``parent -> child`` from the true joint positions (``base ->
+    <root link>``, ``mobile_base -> link_base``, ``link_base -> link1`` .. ``link6 -> nozzle``).
+``/scene/robot`` (``foxglove.SceneUpdate``, once)
+    Each link's visual (the URDF's meshes, embedded) locked to its frame, and the nozzle tip.
+``/scene/reference``, ``/scene/earlier_beads`` (``foxglove.SceneUpdate``, once)
+    The layer's print path and base reference, beads of earlier layers.
 ``/scene/bead`` (``foxglove.SceneUpdate``, ``scene_rate_hz``)
     The bead laid since the previous update, as a new persistent entity: the bead grows.
-``/errors`` (``armstone.TrackingError``, ``plot_rate_hz``)
-    End-effector and base errors, region widths, localisation error.
-``/state`` (``armstone.RobotState``, ``state_rate_hz``)
-    Joint positions, commanded inputs, the base velocity rendered.
-``/solver`` (``armstone.SolverStats``, at every MPC solve)
-    Iterations, barrier values.
+``/errors`` (``armstone.TrackingError``), ``/state`` (``armstone.RobotState``), ``/solver`` (``armstone.SolverStats``)
+    Plottable doubles: end-effector and base errors, joints and commands, solver statistics.
 ``/log`` (``foxglove.Log``)
     How the layer ended.
 
+Metadata ``armstone.layer``: one key per fact (lists joined with ``, ``, nested keys dotted).
 Nothing wall-clock goes in (no solve times, no wall time): the log is the same for the same
 inputs. Solve times are in the layer's timings file beside it.
 """
@@ -28,20 +33,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from armstone.io import foxglove_schemas as fs
-from armstone.io.mcap_writer import (
-    FoxgloveMcapWriter,
-    cube_entity_json,
-    frame_transform_json,
-    line_entity_json,
-    scene_update_json,
-    sphere_entity_json,
-    write_plot_rows,
-)
-from armstone.robot.rotations import matrix_from_quat_wxyz, quat_wxyz_from_matrix
+from armstone.io.foxglove_log import FoxgloveLog, encode_frame_transforms, plot_schema, timestamp
+from armstone.sim.log_robot import RobotForLog, link_frames
 from armstone.sim.timeline import rate_ticks
 from armstone.sim.trace import SimTrace, wrap_angle
 
@@ -80,49 +77,102 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
 
 
-def _transform_messages(trace: SimTrace, idx: np.ndarray, t_ns: np.ndarray) -> list[str]:
-    bt, be = trace.base_true[idx], trace.base_est[idx]
-    ee, ref = trace.ee_true[idx], trace.ee_ref[idx]
-    # base2nozzle = inv(world2base) @ world2nozzle, for every kept tick at once.
-    c, s = np.cos(bt[:, 2]), np.sin(bt[:, 2])
-    d = ee[:, :3] - np.column_stack([bt[:, 0], bt[:, 1], np.zeros(len(bt))])
-    b2n_p = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]])
-    Rz_T = np.zeros((len(bt), 3, 3))
-    Rz_T[:, 0, 0], Rz_T[:, 0, 1], Rz_T[:, 1, 0], Rz_T[:, 1, 1], Rz_T[:, 2, 2] = c, s, -s, c, 1.0
-    b2n_q = quat_wxyz_from_matrix(Rz_T @ matrix_from_quat_wxyz(ee[:, 3:]))
-    # One template for the whole message, filled from one row of numbers: the fast path for the
-    # busiest topic (a 28-minute layer has 173 000 of these).
-    def tf(parent: str, child: str) -> str:
-        return ('{"timestamp":{"sec":%%d,"nsec":%%d},"parent_frame_id":"%s","child_frame_id":"%s",'
-                '"translation":{"x":%%.9g,"y":%%.9g,"z":%%.9g},"rotation":{"x":%%.9g,"y":%%.9g,"z":%%.9g,"w":%%.9g}}'
-                % (parent, child))
-
-    template = '{"transforms":[%s,%s,%s,%s]}' % (tf("world", "base"), tf("base", "nozzle"),
-                                                 tf("world", "base_estimate"), tf("world", "nozzle_reference"))
-    sec, nsec = np.divmod(np.asarray(t_ns, dtype=np.int64), 1_000_000_000)
-    zero = np.zeros(len(idx))
-    hb, he = 0.5 * bt[:, 2], 0.5 * be[:, 2]
-    cols = [
-        sec, nsec, bt[:, 0], bt[:, 1], zero, zero, zero, np.sin(hb), np.cos(hb),
-        sec, nsec, b2n_p[:, 0], b2n_p[:, 1], b2n_p[:, 2], b2n_q[:, 1], b2n_q[:, 2], b2n_q[:, 3], b2n_q[:, 0],
-        sec, nsec, be[:, 0], be[:, 1], zero, zero, zero, np.sin(he), np.cos(he),
-        sec, nsec, ref[:, 0], ref[:, 1], ref[:, 2], ref[:, 4], ref[:, 5], ref[:, 6], ref[:, 3],
-    ]
-    rows = np.column_stack(cols)  # sec, nsec as floats: exact below 2**53, and %d formats them
-    finite = np.isfinite(rows).all(axis=1)
-    out = []
-    for i, row in enumerate(rows.tolist()):
-        if finite[i]:
-            out.append(template % tuple(row))
+def _flat(meta: dict[str, Any], prefix: str = "") -> dict[str, str]:
+    """Metadata as key/value strings: nested keys dotted, lists joined with ``, ``."""
+    out: dict[str, str] = {}
+    for k, v in sorted(meta.items()):
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flat(v, key + "."))
+        elif isinstance(v, (list, tuple)):
+            out[key] = ", ".join(str(x) for x in v)
+        elif isinstance(v, float):
+            out[key] = "%.9g" % v
         else:
-            tn = int(t_ns[i])
-            out.append('{"transforms":[%s,%s,%s,%s]}' % (
-                frame_transform_json(tn, "world", "base", (bt[i, 0], bt[i, 1], 0.0), (np.cos(hb[i]), 0.0, 0.0, np.sin(hb[i]))),
-                frame_transform_json(tn, "base", "nozzle", b2n_p[i], b2n_q[i]),
-                frame_transform_json(tn, "world", "base_estimate", (be[i, 0], be[i, 1], 0.0), (np.cos(he[i]), 0.0, 0.0, np.sin(he[i]))),
-                frame_transform_json(tn, "world", "nozzle_reference", ref[i, :3], ref[i, 3:]),
-            ))
+            out[key] = str(v)
     return out
+
+
+def _frames(trace: SimTrace, idx: np.ndarray, robot: RobotForLog | None):
+    """Frame pairs, translations (n, k, 3) and quaternions (n, k, 4) wxyz at the kept ticks."""
+    from armstone.io.ros2_bag import base2nozzle
+
+    bt, be = trace.base_true[idx], trace.base_est[idx]
+    ref = trace.ee_ref[idx]
+    n = len(idx)
+    zero = np.zeros(n)
+
+    def yaw_quat(yaw):
+        return np.column_stack([np.cos(0.5 * yaw), zero, zero, np.sin(0.5 * yaw)])
+
+    b2n_p, b2n_q = base2nozzle(bt, trace.ee_true[idx])
+    frames = [("world", "base"), ("base", "nozzle_true"), ("world", "base_estimate"), ("world", "nozzle_reference")]
+    xyz = [np.column_stack([bt[:, :2], zero]), b2n_p, np.column_stack([be[:, :2], zero]), ref[:, :3]]
+    quat = [yaw_quat(bt[:, 2]), b2n_q, yaw_quat(be[:, 2]), ref[:, 3:]]
+    xyz_a, quat_a = np.stack(xyz, axis=1), np.stack(quat, axis=1)
+    if robot is not None:
+        lf, lx, lq = link_frames(robot, trace.q[idx])
+        frames += [("base", robot.root_link), *lf]
+        xyz_a = np.concatenate([xyz_a, np.zeros((n, 1, 3)), lx], axis=1)
+        ident = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1, 1))
+        quat_a = np.concatenate([quat_a, ident, lq], axis=1)
+    return frames, xyz_a, quat_a
+
+
+def _pose(xyz=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0)):
+    from foxglove.messages import Pose, Quaternion, Vector3
+
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    return Pose(position=Vector3(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2])),
+                orientation=Quaternion(x=x, y=y, z=z, w=w))
+
+
+def _color(rgba):
+    from foxglove.messages import Color
+
+    r, g, b, a = (float(v) for v in rgba)
+    return Color(r=r, g=g, b=b, a=a)
+
+
+def _line_entity(t_ns: int, entity_id: str, frame_id: str, points_xyz: np.ndarray, rgba, thickness: float,
+                 metadata: dict[str, str] | None = None):
+    from foxglove.messages import KeyValuePair, LinePrimitive, LinePrimitiveLineType, Point3, SceneEntity
+
+    pts = [Point3(x=p[0], y=p[1], z=p[2]) for p in np.asarray(points_xyz, dtype=float).tolist()]
+    line = LinePrimitive(type=LinePrimitiveLineType.LineStrip, pose=_pose(), thickness=float(thickness),
+                         scale_invariant=False, points=pts, color=_color(rgba))
+    return SceneEntity(timestamp=timestamp(t_ns), frame_id=frame_id, id=entity_id, lines=[line],
+                       metadata=[KeyValuePair(key=k, value=v) for k, v in (metadata or {}).items()])
+
+
+def _robot_entities(t_ns: int, robot: RobotForLog | None, base_size_m, bead_width_m: float) -> list:
+    from foxglove.messages import CubePrimitive, CylinderPrimitive, ModelPrimitive, SceneEntity, SpherePrimitive, Vector3
+
+    from armstone.robot.rotations import quat_wxyz_from_matrix
+
+    ts = timestamp(t_ns)
+    ents = []
+    if robot is None:
+        L, W, H = (float(v) for v in base_size_m)
+        ents.append(SceneEntity(timestamp=ts, frame_id="base", id="base_box", frame_locked=True, cubes=[
+            CubePrimitive(pose=_pose((0.0, 0.0, 0.5 * H)), size=Vector3(x=L, y=W, z=H), color=_color((0.9, 0.6, 0.2, 0.5)))]))
+    else:
+        for i, v in enumerate(robot.visuals):
+            pose = _pose(v.link2visual[:3, 3], quat_wxyz_from_matrix(v.link2visual[:3, :3]))
+            size = Vector3(x=float(v.size[0]), y=float(v.size[1]), z=float(v.size[2]))
+            if v.kind == "mesh":
+                prim = {"models": [ModelPrimitive(pose=pose, scale=size, color=_color(v.rgba), override_color=True,
+                                                  media_type=v.media_type, data=v.data)]}
+            elif v.kind == "box":
+                prim = {"cubes": [CubePrimitive(pose=pose, size=size, color=_color(v.rgba))]}
+            else:
+                prim = {"cylinders": [CylinderPrimitive(pose=pose, size=size, bottom_scale=1.0, top_scale=1.0,
+                                                        color=_color(v.rgba))]}
+            ents.append(SceneEntity(timestamp=ts, frame_id=v.link, id=f"visual_{v.link}_{i}", frame_locked=True, **prim))
+    d = 2.0 * bead_width_m
+    ents.append(SceneEntity(timestamp=ts, frame_id="nozzle_true", id="nozzle_tip", frame_locked=True, spheres=[
+        SpherePrimitive(pose=_pose(), size=Vector3(x=d, y=d, z=d), color=_color((1.0, 0.2, 0.2, 1.0)))]))
+    return ents
 
 
 def write_layer_log(
@@ -135,6 +185,9 @@ def write_layer_log(
     earlier_beads_xyz: Sequence[np.ndarray] = (),
     base_size_m: Sequence[float] = (0.8, 0.62, 0.3),
     bead_width_m: float = 0.006,
+    start_ns: int = 0,
+    robot: RobotForLog | None = None,
+    context: Any = None,
 ) -> Path:
     """Write the MCAP log of ``trace``.
 
@@ -150,62 +203,66 @@ def write_layer_log(
     earlier_beads_xyz : sequence of ndarray (j, 3)
         Extruded points of each earlier layer.
     base_size_m : (float, float, float)
-        The base box (it spans z in [0, height] in ``base``).
+        The base box drawn without a robot (it spans z in [0, height] in ``base``).
     bead_width_m : float
         Line thickness of the bead and the path.
+    start_ns : int
+        The layer's start on the run's timeline, ns since the Unix epoch.
+    robot : RobotForLog, optional
+        The robot's URDF, joints and visuals: the arm is drawn and every link gets a frame.
+    context : foxglove.Context, optional
+        Log into this SDK context (a live server may be attached to it).
 
     Returns
     -------
     Path
     """
     t = trace.t_s
-    t_ns_all = np.round(t * 1e9).astype(np.int64)
-    t0 = int(t_ns_all[0]) if len(t) else 0
-    with FoxgloveMcapWriter(path, compression=rates.compression) as w:
-        w.metadata("armstone.layer", {"layer": trace.layer, "printed_as": trace.layer + 1,
-                                      **{k: v for k, v in sorted(trace.meta.items()) if k != "wall_time_s"}})
-        scene = w.channel("/scene/reference", fs.SCENE_UPDATE)
-        path_pts = _thin(np.asarray(print_path_xyz, dtype=float), rates.scene_point_spacing_m)
+    t_ns_all = int(start_ns) + np.round((t - (t[0] if len(t) else 0.0)) * 1e9).astype(np.int64)
+    t0 = int(start_ns)
+    spacing = rates.scene_point_spacing_m
+    with FoxgloveLog(path, compression=rates.compression, context=context) as w:
+        w.metadata("armstone.layer", {"layer": str(trace.layer), "printed_as": str(trace.layer + 1),
+                                      **_flat({k: v for k, v in trace.meta.items() if k != "wall_time_s"})})
+        if robot is not None:
+            w.robot_description(t0, robot.urdf)
+        w.scene("/scene/robot", t0, _robot_entities(t0, robot, base_size_m, bead_width_m))
+        path_pts = _thin(np.asarray(print_path_xyz, dtype=float), spacing)
         base_pts = np.asarray(base_path_xyyaw, dtype=float)
-        base_pts = _thin(np.column_stack([base_pts[:, :2], np.zeros(len(base_pts))]), rates.scene_point_spacing_m)
-        w.write(scene, t0, scene_update_json([
-            line_entity_json(t0, "print_path", "world", path_pts, (0.2, 0.5, 1.0, 0.6), bead_width_m,
-                             metadata={"layer": str(trace.layer)}),
-            line_entity_json(t0, "base_reference", "world", base_pts, (0.2, 0.8, 0.3, 0.8), 0.01),
-        ]))
-        earlier = [line_entity_json(t0, f"layer{i}", "world", _thin(np.asarray(p, float), rates.scene_point_spacing_m),
-                                    (0.6, 0.6, 0.6, 1.0), bead_width_m, line_type=0)
+        base_pts = _thin(np.column_stack([base_pts[:, :2], np.zeros(len(base_pts))]), spacing)
+        w.scene("/scene/reference", t0, [
+            _line_entity(t0, "print_path", "world", path_pts, (0.2, 0.5, 1.0, 0.6), bead_width_m,
+                         metadata={"layer": str(trace.layer)}),
+            _line_entity(t0, "base_reference", "world", base_pts, (0.2, 0.8, 0.3, 0.8), 0.01),
+        ])
+        earlier = [_line_entity(t0, f"layer{i}", "world", _thin(np.asarray(p, float), spacing), (0.6, 0.6, 0.6, 1.0),
+                                bead_width_m)
                    for i, p in enumerate(earlier_beads_xyz) if len(p)]
         if earlier:
-            w.write(w.channel("/scene/earlier_beads", fs.SCENE_UPDATE), t0, scene_update_json(earlier))
-        L, W, H = (float(v) for v in base_size_m)
-        w.write(w.channel("/scene/robot", fs.SCENE_UPDATE), t0, scene_update_json([
-            cube_entity_json(t0, "base_box", "base", (0.0, 0.0, 0.5 * H), (L, W, H), (0.9, 0.6, 0.2, 0.5)),
-            sphere_entity_json(t0, "nozzle_tip", "nozzle", 2.0 * bead_width_m, (1.0, 0.2, 0.2, 1.0)),
-        ]))
+            w.scene("/scene/earlier_beads", t0, earlier)
         if len(t) == 0:
             return Path(path)
 
         idx = _every(t, rates.transform_rate_hz)
         if len(idx):
-            tf = w.channel("/tf", fs.FRAME_TRANSFORMS)
-            for tn, msg in zip(t_ns_all[idx], _transform_messages(trace, idx, t_ns_all[idx])):
-                w.write(tf, int(tn), msg)
+            frames, xyz, quat = _frames(trace, idx, robot)
+            quat_xyzw = np.concatenate([quat[..., 1:], quat[..., :1]], axis=-1)
+            w.transforms("/tf", t_ns_all[idx], encode_frame_transforms(t_ns_all[idx], frames, xyz, quat_xyzw))
 
         idx = _every(t, rates.scene_rate_hz)
         if len(idx):
-            bead = w.channel("/scene/bead", fs.SCENE_UPDATE)
             edges = np.append(idx[1:], len(t))
             start = 0
             for k, stop in enumerate(edges):
                 # Overlap one sample so consecutive pieces join.
                 lo = max(start - 1, 0)
                 mask = trace.extruding[lo:stop]
-                ents = [line_entity_json(int(t_ns_all[stop - 1]), f"bead{k:06d}_{j}", "world",
-                                         trace.ee_true[lo + a:lo + b, :3], (0.85, 0.35, 0.25, 1.0), bead_width_m)
+                tn = int(t_ns_all[stop - 1])
+                ents = [_line_entity(tn, f"bead{k:06d}_{j}", "world", trace.ee_true[lo + a:lo + b, :3],
+                                     (0.85, 0.35, 0.25, 1.0), bead_width_m)
                         for j, (a, b) in enumerate(_runs(mask)) if b - a >= 2]
                 if ents:
-                    w.write(bead, int(t_ns_all[stop - 1]), scene_update_json(ents))
+                    w.scene("/scene/bead", tn, ents)
                 start = stop
 
         idx = _every(t, rates.plot_rate_hz)
@@ -221,24 +278,19 @@ def write_layer_log(
             vals = np.column_stack([np.linalg.norm(err, axis=1), err, be, np.minimum(trace.region_r_minus[idx], 1e9),
                                     np.minimum(trace.region_r_plus[idx], 1e9),
                                     trace.outside_region()[idx].astype(float), np.linalg.norm(loc[:, :2], axis=1)])
-            w_err = w.channel("/errors", fs.plot_schema("armstone.TrackingError", "End-effector and base tracking errors",
-                                                          {n: n for n in names}))
-            write_plot_rows(w, w_err, t_ns_all[idx], names, vals)
+            w.plot("/errors", plot_schema("armstone.TrackingError", names), t_ns_all[idx], vals)
         idx = _every(t, rates.plot_rate_hz if rates.state_rate_hz is None else rates.state_rate_hz)
         if len(idx):
             names = ([f"q{i + 1}_rad" for i in range(6)] + ["v_x_mps", "v_y_mps", "omega_radps"]
                      + [f"qd{i + 1}_radps" for i in range(6)] + ["base_v_x_mps", "base_v_y_mps", "base_omega_radps"])
             vals = np.column_stack([trace.q[idx], trace.u_cmd[idx, :3], trace.u_cmd[idx, 3:], trace.base_vel_true[idx]])
-            w_state = w.channel("/state", fs.plot_schema("armstone.RobotState", "Joint positions, commands, base velocity",
-                                                           {n: n for n in names}))
-            write_plot_rows(w, w_state, t_ns_all[idx], names, vals)
+            w.plot("/state", plot_schema("armstone.RobotState", names), t_ns_all[idx], vals)
 
         upd = np.flatnonzero(trace.mpc_update)
         if len(upd):
             names = ["iterations"] + [f"barrier_{n}" for n in trace.barrier_names]
             vals = np.column_stack([trace.iterations[upd], trace.barrier[upd]])
-            w_sol = w.channel("/solver", fs.plot_schema("armstone.SolverStats", "MPC solve statistics", {n: n for n in names}))
-            write_plot_rows(w, w_sol, t_ns_all[upd], names, vals)
+            w.plot("/solver", plot_schema("armstone.SolverStats", names), t_ns_all[upd], vals)
 
         status = trace.meta.get("status", "complete")
         text = f"layer {trace.layer}: {status}" + (f": {trace.meta['message']}" if trace.meta.get("message") else "")

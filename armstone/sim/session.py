@@ -21,6 +21,7 @@ from armstone.io.commands_csv import write_commands_csv
 from armstone.robot.model import RobotModel
 from armstone.sim.bead import DepositedBead
 from armstone.sim.layer_log import LogRates, write_layer_log
+from armstone.sim.log_robot import RobotForLog
 from armstone.sim.loop import ClosedLoopController, run_layer
 from armstone.sim.plant import Plant
 from armstone.sim.start_pose import start_configuration
@@ -127,9 +128,12 @@ def write_layer_files(
     base_size_m: Sequence[float],
     bead_width_m: float,
     timings_path: Path | None = None,
+    start_ns: int = 0,
+    robot: RobotForLog | None = None,
 ) -> dict[str, float]:
     """Write the layer's files (the trace's wall-clock fields to ``timings_path``); return how
-    long each took (``write_*_s``, wall seconds)."""
+    long each took (``write_*_s``, wall seconds). The log starts at ``start_ns`` on the run's
+    timeline and draws ``robot`` (its URDF, link frames and visuals) when given."""
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     trace.save(trace_path, timings_path)
@@ -139,7 +143,7 @@ def write_layer_files(
         t0 = time.perf_counter()
         write_layer_log(log_path, trace, rates, print_path_xyz=ref.xyz_m, base_path_xyyaw=ref.base_xyyaw,
                         earlier_beads_xyz=[b.extruded_xyz() for b in earlier], base_size_m=base_size_m,
-                        bead_width_m=bead_width_m)
+                        bead_width_m=bead_width_m, start_ns=start_ns, robot=robot)
         timings["write_mcap_s"] = time.perf_counter() - t0
     if commands_path is not None:
         t0 = time.perf_counter()

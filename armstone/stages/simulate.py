@@ -8,7 +8,9 @@ bead it actually lays (the true nozzle path) is the obstacle of the layers after
 task that this run does not simulate counts as printed exactly as planned.
 
 Files per layer ``L``: ``layer<L>/trace.npz`` (:class:`armstone.sim.SimTrace`, 100 Hz),
-``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove),
+``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove: official
+``foxglove.*`` protobuf schemas, the arm drawn from the URDF, layers one after another on one
+timeline from ``log.start_time_utc``),
 ``layer<L>/commands.csv`` (the commanded velocities at 100 Hz), and the wall-clock sidecar
 ``layer<L>/timings.npz`` (each MPC solve's wall time): every other file is the same for the same
 config, whether the run was interrupted and resumed or not. Wall-clock metrics (solve times,
@@ -24,8 +26,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
+from armstone.io.run_clock import DEFAULT_RUN_START_UTC
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.pipeline.units import Hertz, Metres, MetresPerSecond, Radians, RadiansPerSecond, Seconds
 from armstone.stages.mpc_config import MPCConfig
@@ -198,6 +201,20 @@ class LogConfig(StageConfig):
     scene_rate_hz: Hertz = Field(1.0, ge=0, description="/scene/bead updates a second (chosen here: each adds the bead laid since the last)")
     scene_point_spacing_m: Metres = Field(0.005, ge=0, description="spacing of the static paths' points, m (chosen here: twice the task's 2.5 mm sampling)")
     compression: Literal["zstd", "lz4", "none"] = Field("zstd", description="MCAP chunk compression")
+    start_time_utc: str = Field(DEFAULT_RUN_START_UTC, description="when the first simulated layer starts on the "
+                                "logs' timeline, ISO 8601 UTC; each layer starts a tick after the previous one ended "
+                                "(chosen here: a fixed instant, so the same config gives the same files; set it to "
+                                "when the print ran)")
+    robot: bool = Field(True, description="draw the robot in the log: its URDF on /robot_description, a frame per "
+                        "link on /tf and its meshes in /scene/robot (about 1 MB a layer)")
+
+    @field_validator("start_time_utc")
+    @classmethod
+    def _iso(cls, v: str) -> str:
+        from armstone.io.run_clock import run_start_ns
+
+        run_start_ns(v)
+        return v
 
 
 class SimulateConfig(StageConfig):
@@ -243,8 +260,10 @@ def _layer_reference(task, smooth, regions, L: int):
                           base.t_s, base.xyyaw, reg_t, reg_lo, reg_hi)
 
 
-def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress):
-    """Build the plant, localisation and controller of one layer and run it."""
+def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress, live=None,
+                  start_ns: int = 0):
+    """Build the plant, localisation and controller of one layer and run it (shown in ``live``, a
+    :class:`armstone.sim.live_view.LiveView`, when given)."""
     from armstone.sim.arm_errors import ArmSag
     from armstone.sim.base_drive import BreakawayFriction, WheelSlip
     from armstone.sim.build import DriveParams, JitterParams, ServoParams, build_plant, layer_streams
@@ -266,6 +285,12 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
                      e.jitter.fade_speed_radps),
         rng_drive, rng_jitter,
     )
+    shown = plant
+    if live is not None:
+        from armstone.sim.live_view import LivePlant
+
+        live.begin_layer(ref.layer, start_ns, 1.0 / cfg.servo.rate_hz, ref.xyz_m, ref.base_xyyaw)
+        shown = LivePlant(plant, live)
     try:
         loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rng_loc)
         latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
@@ -275,7 +300,7 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         on = [name for name, block in e if block.enabled]
         meta = {"mode": settings.base_mode, "localisation": cfg.localisation.kind, "seed": cfg.seed,
                 "region_frame": region_frame, "error_sources": on, "delay_compensation": settings.delay_compensation}
-        return simulate_print_layer(ref, model, plant, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
+        return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
                                     max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
                                     start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
                                     on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
@@ -283,7 +308,8 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         plant.close()
 
 
-def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> tuple[dict[str, float], dict[str, float]]:
+def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
+                  robot) -> tuple[dict[str, float], dict[str, float]]:
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     import numpy as np
 
@@ -304,7 +330,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
         log_path=unit.path("log.mcap") if lg.mcap else None,
         commands_path=unit.path("commands.csv") if lg.csv else None,
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
-        timings_path=unit.path("timings.npz"),
+        timings_path=unit.path("timings.npz"), start_ns=start_ns, robot=robot,
     )
     beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
     volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
@@ -338,9 +364,12 @@ def _loop_delays_ms(ticks: dict, meta: dict) -> tuple[float, float]:
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
+    import contextlib
+
     import numpy as np
 
     from armstone.errors import InputError
+    from armstone.io.run_clock import next_layer_start_ns, run_start_ns
     from armstone.robot.model import RobotModel
     from armstone.sim.bead import DepositedBead
     from armstone.sim.errors import SimulationDiverged
@@ -369,14 +398,26 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                              f"two_sided", key="mpc.region_form")
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
+    # One timeline for the run: each layer starts a tick after the previous one's last sample.
+    start_ns = run_start_ns(cfg.log.start_time_utc)
+    robot = None
+    if cfg.log.mcap and cfg.log.robot:
+        from armstone.sim.log_robot import robot_for_log
+
+        robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
+    live = _live_view(cfg, model, task, robot)
     total = sum(float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers)
-    with ctx.progress.task("simulated", total=total, unit="s") as bar:
-        for L in layers:
+    with ctx.progress.task("simulated", total=total, unit="s") as bar, contextlib.ExitStack() as stack:
+        if live is not None:
+            stack.callback(live.close)
+        for i, L in enumerate(layers):
+            bar.describe(f"simulated, layer {i + 1}/{len(layers)} (layer{L})")
             earlier = [beads.get(j) or _planned_bead(task.layers[j]) for j in range(L)]
             unit = ctx.units[f"layer{L}"]
+            reused = unit.done
             if not unit.done:
                 try:
-                    trace = _simulate_one(cfg, model, refs[L], settings, region_frame, bar.advance)
+                    trace = _simulate_one(cfg, model, refs[L], settings, region_frame, bar.advance, live, start_ns)
                 except SimulationDiverged as exc:
                     if exc.trace is None:
                         raise
@@ -385,14 +426,39 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
                                     L, exc.t_s, exc.what)
                     bar.advance(max(float(refs[L].t_s[-1] - refs[L].t_s[0]) - exc.t_s, 0.0))
-                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
+                if live is not None:
+                    live.end_layer(str(trace.meta.get("status", "complete")))
+                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(float(refs[L].t_s[-1] - refs[L].t_s[0]))
             beads[L] = DepositedBead.load(unit.path("bead.npz"))
+            t_bead = beads[L].t_s
+            start_ns = next_layer_start_ns(start_ns, float(t_bead[-1] - t_bead[0]) if len(t_bead) else 0.0,
+                                           1.0 / cfg.servo.rate_hz)
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
             ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
+            m = unit.metrics
+            ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
+                         " (reused from a checkpoint)" if reused else "", m.get("ee_mean_mm", float("nan")),
+                         m.get("ee_max_mm", float("nan")), ", diverged" if m.get("diverged") else "")
     return metrics
+
+
+def _live_view(cfg: SimulateConfig, model, task, robot):
+    """A :class:`armstone.sim.live_view.LiveView` when a live server runs (``--live``), else None."""
+    from armstone.io.foxglove_live import live_context
+
+    context = live_context()
+    if context is None:
+        return None
+    from armstone.sim.live_view import LiveView
+
+    if robot is None:
+        from armstone.sim.log_robot import robot_for_log
+
+        robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
+    return LiveView(context, robot, bead_width_m=task.bead_width_m, base_size_m=model.base_size_m)
 
 
 def _planned_bead(layer):
@@ -404,7 +470,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="5",  # 5: commands.csv opens with a comment block (issue 19)
+    version="5",  # 5: commands.csv opens with a comment block; the log is protobuf on one timeline, with the arm (issue 19)
     config=SimulateConfig,
     run=run,
     inputs={

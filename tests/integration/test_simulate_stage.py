@@ -9,7 +9,6 @@ MPC, the MCAP writer.
 from __future__ import annotations
 
 import hashlib
-import json
 import shutil
 from pathlib import Path
 
@@ -118,7 +117,10 @@ def test_layers_files_and_metrics(tmp_path, store):
     from armstone.sim.bead import DepositedBead
     from armstone.sim.trace import SimTrace
 
+    from armstone.io.run_clock import DEFAULT_RUN_START_UTC, run_start_ns
+
     art = run_stage(_stage(), _config(), _inputs(store), tmp_path, store=store)
+    layer_start = run_start_ns(DEFAULT_RUN_START_UTC)
     for L in (0, 1):
         for name in ("trace.npz", "bead.npz", "log.mcap", "commands.csv"):
             assert art.exists(f"layer{L}/{name}")
@@ -147,7 +149,10 @@ def test_layers_files_and_metrics(tmp_path, store):
             tf_times = [m.log_time for _, c, m in reader.iter_messages(topics=["/tf"])]
         assert {"/tf", "/errors", "/solver", "/scene/bead", "/scene/reference"} <= topics
         assert ("/scene/earlier_beads" in topics) == (L == 1)  # layer 0's actual bead is layer 1's obstacle
-        assert tf_times == np.round(tr.t_s * 1e9).astype(np.int64).tolist()
+        # One timeline: layer 1 starts a tick after layer 0's last sample.
+        assert tf_times == (layer_start + np.round(tr.t_s * 1e9).astype(np.int64)).tolist()
+        assert {"/robot_description", "/scene/robot"} <= topics
+        layer_start = tf_times[-1] + 10_000_000
 
 
 @pytest.mark.slow
@@ -196,9 +201,17 @@ def test_a_diverged_layer_is_a_result_and_the_next_layers_run(tmp_path, store):
     partial = SimTrace.load(art.path("layer1/trace.npz"))
     assert partial.meta["status"] == "diverged" and partial.meta["message"]
     assert partial.t_s[-1] == pytest.approx(m["layer1.diverged_t_s"])
+    from foxglove.messages import Log  # noqa: F401  (the official schema the channel uses)
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
     with open(art.path("layer1/log.mcap"), "rb") as f:
-        logs = [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=["/log"])]
-    assert logs[0]["level"] == 4 and "diverged" in logs[0]["message"]
+        logs = list(make_reader(f).iter_messages(topics=["/log"]))
+    schema = logs[0][0]
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(fd)
+    log = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name)).FromString(logs[0][2].data)
+    assert schema.name == "foxglove.Log" and log.level == 4 and "diverged" in log.message
     # Cached as any result: the same config gives it again without simulating.
     again = run_stage(_stage(), _config(), inputs, tmp_path / "again", store=store)
     assert again.key == art.key and again.metrics == art.metrics

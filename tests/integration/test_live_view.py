@@ -1,0 +1,107 @@
+"""The live view over the Foxglove SDK's WebSocket server on loopback: a client connects, subscribes,
+and receives the robot's frames (official foxglove.FrameTransforms, protobuf) as the layer steps."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class _State:
+    def __init__(self, k: int) -> None:
+        self.base_xyyaw = np.array([0.01 * k, 0.0, 0.02 * k])
+        self.q = np.full(6, 0.01 * k)
+        self.ee = np.array([0.6 + 0.01 * k, 0.0, 0.05, 0.0, 1.0, 0.0, 0.0])
+
+
+def _decoder(schema_b64: str, name: str):
+    import base64
+
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    pool = descriptor_pool.DescriptorPool()
+    for f in descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(schema_b64)).file:
+        pool.Add(f)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(name))
+
+
+@pytest.fixture()
+def live():
+    from armstone.io.foxglove_live import live_context, start_live, stop_live
+
+    port = start_live("127.0.0.1", 0)
+    yield port, live_context()
+    stop_live()
+
+
+def test_a_loopback_client_receives_the_layer_as_it_runs(live):
+    import websocket
+
+    from armstone.robot.model import RobotModel
+    from armstone.sim.live_view import LivePlant, LiveView
+    from armstone.sim.log_robot import robot_for_log
+
+    port, context = live
+    model = RobotModel.load(ROOT / "tests" / "data" / "armstone_robot" / "robot.json")
+    view = LiveView(context, robot_for_log(model.urdf_path, model.joint_names, [model.package_dir]), rate_hz=100.0)
+
+    class Plant:  # stands in for the pybullet plant: what LivePlant wraps and passes through
+        dt = 0.01
+
+        def __init__(self):
+            self.k = 0
+
+        def step(self, u):
+            self.k += 1
+            return _State(self.k)
+
+    plant = LivePlant(Plant(), view)
+    assert plant.dt == 0.01
+    start = 1767225600 * 10**9
+    view.begin_layer(0, start, 0.01, np.zeros((10, 3)), np.zeros((10, 3)))
+    plant.step(np.zeros(9))  # the channels exist once something was published
+    ws = websocket.create_connection(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], timeout=10)
+    try:
+        info = json.loads(ws.recv())
+        assert info["op"] == "serverInfo"
+        channels = {}
+        while "/tf" not in channels:
+            msg = json.loads(ws.recv())
+            if msg["op"] == "advertise":
+                channels.update({c["topic"]: c for c in msg["channels"]})
+        tf = channels["/tf"]
+        assert (tf["schemaName"], tf["encoding"]) == ("foxglove.FrameTransforms", "protobuf")
+        assert channels["/scene/robot"]["schemaName"] == "foxglove.SceneUpdate"
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": tf["id"]}]}))
+        cls = _decoder(tf["schema"], "foxglove.FrameTransforms")
+        got = []
+        for _ in range(50):
+            plant.step(np.zeros(9))
+        while len(got) < 20:
+            frame = ws.recv()
+            if isinstance(frame, bytes) and frame[0] == 1:
+                sub, log_time = struct.unpack_from("<IQ", frame, 1)
+                assert sub == 7
+                got.append((log_time, cls.FromString(frame[13:])))
+    finally:
+        ws.close()
+        view.close()
+    times = [t for t, _ in got]
+    assert times == sorted(times) and all(t > start for t in times)
+    t, msg = got[-1]
+    k = round((t - start) / 1e7)  # the step this message shows
+    frames = {(x.parent_frame_id, x.child_frame_id): x for x in msg.transforms}
+    assert {("world", "base"), ("base", "nozzle_true"), ("link_base", "link1"), ("link6", "nozzle")} <= set(frames)
+    assert frames[("world", "base")].translation.x == pytest.approx(0.01 * k)
+
+
+def test_live_is_off_by_default():
+    from armstone.io.foxglove_live import live_context
+
+    assert live_context() is None
