@@ -27,6 +27,8 @@ app.add_typer(artifacts_app, name="artifacts")
 app.add_typer(metrics_app, name="metrics")
 
 StoreOpt = Annotated[Optional[Path], typer.Option("--store", help="artifact store (default $ARMSTONE_STORE or ./.armstone)")]
+PipelineArg = Annotated[str, typer.Argument(help="pipeline file, or a name in pipelines/")]
+RunArg = Annotated[str, typer.Argument(help="run folder, pipeline name, or latest")]
 RunsOpt = Annotated[Optional[Path], typer.Option("--runs-dir", help="run folders (default $ARMSTONE_RUNS or ./runs)")]
 SetOpt = Annotated[list[str], typer.Option("--set", help="override a config key: STAGE.KEY.PATH=VALUE (repeatable)")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON for scripts")]
@@ -122,7 +124,7 @@ def _executor(kind: str, workers: int | None, address: str | None) -> Any:
 
 
 @pipeline_app.command("status")
-def pipeline_status(pipeline: str, sets: SetOpt = [], json_out: JsonOpt = False, store: StoreOpt = None) -> None:
+def pipeline_status(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False, store: StoreOpt = None) -> None:
     """Each stage as cached, stale (with why) or missing; exit 1 when anything is not cached."""
     from armstone.pipeline.progress import Reporter
     from armstone.pipeline.runner import Runner
@@ -140,7 +142,7 @@ def pipeline_status(pipeline: str, sets: SetOpt = [], json_out: JsonOpt = False,
 
 
 @pipeline_app.command("dag")
-def pipeline_dag(pipeline: str, sets: SetOpt = [],
+def pipeline_dag(pipeline: PipelineArg, sets: SetOpt = [],
                  dot: Annotated[bool, typer.Option("--dot", help="Graphviz dot output")] = False) -> None:
     """The stages and their input edges."""
     from armstone.cli_views import dag_text
@@ -149,7 +151,7 @@ def pipeline_dag(pipeline: str, sets: SetOpt = [],
 
 
 @pipeline_app.command("show")
-def pipeline_show(pipeline: str, sets: SetOpt = [], json_out: JsonOpt = False) -> None:
+def pipeline_show(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False) -> None:
     """The fully resolved pipeline: every stage's config after merging and overrides, and its key."""
     import yaml
 
@@ -284,13 +286,25 @@ def metrics_show(run: Annotated[str, typer.Argument(help="run folder, pipeline n
 
 
 @metrics_app.command("diff")
-def metrics_diff(run_a: str, run_b: str, json_out: JsonOpt = False, runs_dir: RunsOpt = None) -> None:
+def metrics_diff(
+    run_a: Annotated[str, typer.Argument(help="run A: folder, pipeline name, or latest")],
+    run_b: Annotated[str, typer.Argument(help="run B: folder, pipeline name, or latest")],
+    changed: Annotated[bool, typer.Option("--changed", help="only metrics whose values differ (or exist in one run only)")] = False,
+    only: Annotated[list[str], typer.Option("--only", help="glob of metric names to show, e.g. 'evaluate.*ee*' (repeatable)")] = [],
+    json_out: JsonOpt = False,
+    runs_dir: RunsOpt = None,
+) -> None:
     """Two runs' metrics side by side."""
+    from fnmatch import fnmatchcase
+
     from armstone.pipeline.metrics import flatten
     from armstone.pipeline.runs import find_run
 
     a, b = find_run(run_a, runs_dir), find_run(run_b, runs_dir)
     fa, fb = flatten(a.metrics()), flatten(b.metrics())
+    keep = {k for k in set(fa) | set(fb)
+            if (not only or any(fnmatchcase(k, g) for g in only)) and (not changed or fa.get(k) != fb.get(k))}
+    fa, fb = {k: v for k, v in fa.items() if k in keep}, {k: v for k, v in fb.items() if k in keep}
     if json_out:
         typer.echo(json.dumps({k: {"a": fa.get(k), "b": fb.get(k)} for k in sorted(set(fa) | set(fb))}, indent=2))
     else:
@@ -300,7 +314,7 @@ def metrics_diff(run_a: str, run_b: str, json_out: JsonOpt = False, runs_dir: Ru
 
 
 @metrics_app.command("check")
-def metrics_check(run: str, baseline: Annotated[Path, typer.Option("--baseline", help="baseline YAML file")],
+def metrics_check(run: RunArg, baseline: Annotated[Path, typer.Option("--baseline", help="baseline YAML file")],
                   json_out: JsonOpt = False, runs_dir: RunsOpt = None) -> None:
     """Compare a run with a committed baseline; exit 3 on any regression."""
     from armstone.pipeline.metrics import check, flatten, load_baseline
@@ -321,7 +335,7 @@ def metrics_check(run: str, baseline: Annotated[Path, typer.Option("--baseline",
 
 @metrics_app.command("baseline")
 def metrics_baseline(
-    run: str,
+    run: RunArg,
     write: Annotated[Path, typer.Option("--write", help="baseline file to write or update")],
     rel_tol: Annotated[float, typer.Option("--rel-tol", help="relative tolerance of new entries")] = 0.1,
     only: Annotated[list[str], typer.Option("--only", help="glob of metric names to include (repeatable)")] = [],

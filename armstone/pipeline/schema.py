@@ -38,8 +38,20 @@ def _is_open(t: Any) -> bool:
     return t is Any or origin in (dict, Mapping) or (isinstance(origin, type) and issubclass(origin, Mapping))
 
 
+def _dict_of_models(t: Any) -> Any:
+    """The value type of ``dict[str, Model]`` (a mapping whose values have a schema), else None."""
+    origin = typing.get_origin(t)
+    if origin in (dict, Mapping) or (isinstance(origin, type) and issubclass(origin, Mapping)):
+        args = typing.get_args(t)
+        if len(args) == 2 and any(_is_model(m) for m in members(args[1])):
+            return args[1]
+    return None
+
+
 def fields_at(cls: type[BaseModel], path: tuple[Any, ...]) -> set[str] | None:
-    """Field names of the model(s) at ``path`` below ``cls`` (None when the schema is open there)."""
+    """Field names of the model(s) at ``path`` below ``cls`` (None when the schema is open there).
+
+    A ``dict[str, Model]`` (a pipeline's stages) is walked through any key to its model."""
     types: list[Any] = [cls]
     for comp in path:
         nxt: list[Any] = []
@@ -47,6 +59,8 @@ def fields_at(cls: type[BaseModel], path: tuple[Any, ...]) -> set[str] | None:
             for t in members(tp):
                 if _is_model(t) and str(comp) in t.model_fields:
                     nxt.append(t.model_fields[str(comp)].annotation)
+                elif _dict_of_models(t) is not None:
+                    nxt.append(_dict_of_models(t))
                 elif _is_open(t):
                     return None
                 elif typing.get_origin(t) in (list, tuple) and (isinstance(comp, int) or str(comp).isdigit()):

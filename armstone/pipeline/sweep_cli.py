@@ -8,7 +8,8 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-sweep_app = typer.Typer(no_args_is_help=True, help="Sweeps: one pipeline run per point of a grid of overrides.")
+sweep_app = typer.Typer(no_args_is_help=True, help="Sweeps: one pipeline run per point of a grid of overrides. "
+                        "`armstone sweep PIPELINE --axis KEY.PATH=V1,V2` is short for `armstone sweep run ...`.")
 
 
 def _sweep(target: str, axes: list[str], zips: list[str], sets: list[str], name: str | None) -> Any:
@@ -46,9 +47,9 @@ def sweep_run(
     address: Annotated[Optional[str], typer.Option("--address", help="Ray cluster address HOST:PORT (what `ray start --head` printed); none starts a local one")] = None,
     store_mode: Annotated[str, typer.Option("--store-mode", help="how Ray workers reach the store: shared (they see its path), ship (through Ray's object store, no shared file system) or auto (probe)")] = "auto",
     workers: Annotated[Optional[int], typer.Option("--workers", help="parallel stage runs")] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q")] = False,
-    store: Annotated[Optional[Path], typer.Option("--store")] = None,
-    runs_dir: Annotated[Optional[Path], typer.Option("--runs-dir")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="only errors")] = False,
+    store: Annotated[Optional[Path], typer.Option("--store", help="artifact store (default $ARMSTONE_STORE or ./.armstone)")] = None,
+    runs_dir: Annotated[Optional[Path], typer.Option("--runs-dir", help="run folders (default $ARMSTONE_RUNS or ./runs)")] = None,
 ) -> None:
     """Run every point of a sweep that is not done yet; failures are listed at the end (exit 1)."""
     from armstone.errors import InputError
@@ -76,12 +77,12 @@ def sweep_run(
 @sweep_app.command("status")
 def sweep_status(
     target: Annotated[str, typer.Argument(help="sweep name, sweeps/*.yaml file, or the pipeline given to run")],
-    axis: Annotated[list[str], typer.Option("--axis")] = [],
-    zip_: Annotated[list[str], typer.Option("--zip")] = [],
-    sets: Annotated[list[str], typer.Option("--set")] = [],
-    name: Annotated[Optional[str], typer.Option("--name")] = None,
-    json_out: Annotated[bool, typer.Option("--json")] = False,
-    runs_dir: Annotated[Optional[Path], typer.Option("--runs-dir")] = None,
+    axis: Annotated[list[str], typer.Option("--axis", help="the --axis given to run (finds the same sweep)")] = [],
+    zip_: Annotated[list[str], typer.Option("--zip", help="the --zip given to run")] = [],
+    sets: Annotated[list[str], typer.Option("--set", help="the --set given to run")] = [],
+    name: Annotated[Optional[str], typer.Option("--name", help="the --name given to run")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="print JSON for scripts")] = False,
+    runs_dir: Annotated[Optional[Path], typer.Option("--runs-dir", help="run folders (default $ARMSTONE_RUNS or ./runs)")] = None,
 ) -> None:
     """Each point's state (done, failed, pending); exit 1 unless all are done."""
     from armstone.pipeline.runs import default_runs_dir

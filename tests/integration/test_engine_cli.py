@@ -112,3 +112,29 @@ stages:
     require:
       REQ
 """
+
+
+def _fake_run(runs: Path, name: str, metrics: dict) -> Path:
+    d = runs / "p" / name
+    d.mkdir(parents=True)
+    (d / "status.json").write_text(json.dumps({"state": "done"}))
+    (d / "metrics.json").write_text(json.dumps(metrics))
+    return d
+
+
+def test_metrics_diff_never_truncates_and_filters(tmp_path: Path, inproc) -> None:
+    long = "layer0.base_deviation_from_the_reference_in_the_region_frame_p95_m"
+    a = _fake_run(tmp_path / "runs", "a", {"evaluate": {long: 0.1, "layer0.ee_mean_mm": 1.0, "same": 2.0},
+                                           "simulate": {"layer0.ee_mean_mm": 1.5}})
+    b = _fake_run(tmp_path / "runs", "b", {"evaluate": {long: 0.2, "layer0.ee_mean_mm": 1.0, "same": 2.0},
+                                           "simulate": {"layer0.ee_mean_mm": 1.25}})
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b)], tmp_path)  # stdout is not a terminal here
+    assert code == 0 and f"evaluate.{long}" in out and "…" not in out
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--changed"], tmp_path)
+    assert f"evaluate.{long}" in out and "simulate.layer0.ee_mean_mm" in out
+    assert "evaluate.same" not in out and "evaluate.layer0.ee_mean_mm" not in out
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--only", "*ee_mean*", "--json"], tmp_path)
+    assert set(json.loads(out)) == {"evaluate.layer0.ee_mean_mm", "simulate.layer0.ee_mean_mm"}
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--only", "simulate.*", "--only", "*same",
+                           "--changed", "--json"], tmp_path)
+    assert set(json.loads(out)) == {"simulate.layer0.ee_mean_mm"}

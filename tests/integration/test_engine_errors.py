@@ -23,6 +23,10 @@ CASES = {
                             "pipelines/demo.yaml:6: t.inputs.source: no stage named 'src' in this pipeline"),
     "cycle": ("stages:\n  a:\n    uses: demo_echo\n    inputs: {any: [b]}\n  b:\n    uses: demo_echo\n    inputs: {any: [a]}\n",
               "pipelines/demo.yaml:4: a.inputs: inputs form a cycle among stages a, b"),
+    "misspelt_stage_key": ("stages:\n  s:\n    uses: demo_source\n    confg: {n: 3}\n",
+                           "pipelines/demo.yaml:4: stages.s.confg: unknown key 'confg'; did you mean 'config'?"),
+    "misspelt_inputs": ("stages:\n  s:\n    uses: demo_source\n  t:\n    uses: demo_sum\n    inptus: {source: s}\n",
+                        "did you mean 'inputs'?"),
     "unknown_pipeline_key": ("stage:\n  s:\n    uses: demo_source\n", "pipelines/demo.yaml:1: stage: unknown key 'stage'; did you mean 'stages'?"),
 }
 
