@@ -374,6 +374,24 @@ def report_cmd(run: Annotated[str, typer.Argument(help="run folder, pipeline nam
         webbrowser.open(html.as_uri())
 
 
+@app.command("init")
+def init_cmd(
+    directory: Annotated[Path, typer.Argument(help="folder to make the project in (made if missing)")],
+    force: Annotated[bool, typer.Option("--force", help="replace files that already exist there")] = False,
+) -> None:
+    """Start a project: copy armstone's pipelines, configs and tasks into DIRECTORY."""
+    from armstone.pipeline.project import init_project
+
+    try:
+        copied = init_project(directory, force=force)
+    except FileExistsError as exc:
+        raise InputError(str(exc), file=str(directory)) from exc
+    except FileNotFoundError as exc:
+        raise InputError(str(exc)) from exc
+    typer.echo(f"wrote {len(copied)} files to {directory}/ (pipelines/, configs/, tasks/)")
+    typer.echo(f"next: cd {directory} && armstone pipeline run smoke")
+
+
 def _register_sweep() -> None:
     try:
         from armstone.pipeline.sweep_cli import register

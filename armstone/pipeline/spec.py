@@ -17,8 +17,9 @@ A pipeline file::
           - {seed: 3}                  # inline keys
         require: ["layer*.success == 1"]   # judged after the run (armstone.pipeline.requirements)
 
-File paths are relative to the project root (the folder holding ``pipelines/``) or, failing that,
-to the pipeline file's folder.
+A path is looked up relative to the file that names it, then to the project root (the folder
+holding ``pipelines/``), then in the starter project armstone ships (:mod:`armstone.pipeline.project`),
+so a pipeline copied into one's own folder still finds armstone's configs and tasks.
 """
 
 from __future__ import annotations
@@ -111,12 +112,15 @@ class Pipeline:
 
 def find_pipeline(arg: str, cwd: Path | None = None) -> Path:
     """A pipeline by path, or by name in ``./pipelines/`` or in armstone's own ``pipelines/``."""
+    from armstone.pipeline.project import bundled_project
+
     cwd = cwd or Path.cwd()
     direct = Path(arg)
     if direct.is_file():
         return direct
     names = [arg] if arg.endswith((".yaml", ".yml")) else [f"{arg}.yaml", f"{arg}.yml"]
-    bundled = Path(__file__).resolve().parents[2] / "pipelines"
+    project = bundled_project()
+    bundled = (project / "pipelines") if project else cwd / "pipelines"
     for folder in (cwd / "pipelines", bundled):
         for n in names:
             if (folder / n).is_file():
@@ -131,6 +135,24 @@ def _shown(path: Path) -> str:
         return str(path.resolve().relative_to(Path.cwd().resolve()))
     except ValueError:
         return str(path.resolve())
+
+
+def _key_path(target: Path, root: Path) -> str:
+    """How a named file appears in the key: relative to the project root, or to armstone's starter
+    project (``armstone:tasks/...``, the same wherever armstone is installed), or absolute."""
+    from armstone.pipeline.project import bundled_project
+
+    try:
+        return target.relative_to(root).as_posix()
+    except ValueError:
+        pass
+    bundled = bundled_project()
+    if bundled is not None:
+        try:
+            return "armstone:" + target.relative_to(bundled).as_posix()
+        except ValueError:
+            pass
+    return str(target)
 
 
 class _Resolver:
@@ -148,12 +170,13 @@ class _Resolver:
         self.problems.append(InputError(message, file=loc.file, line=loc.line, key=key))
 
     def _config_file(self, ref: str, loc: Loc | None, key: str) -> Path | None:
-        for base in (self.root, self.path.parent):
-            cand = (base / ref).resolve()
-            if cand.is_file():
-                return cand
-        self.err(loc, key, f"config file {ref!r} not found (paths are relative to {_shown(self.root) or '.'})")
-        return None
+        from armstone.pipeline.project import find_file
+
+        found = find_file(ref, [self.path.parent, self.root])
+        if found is None:
+            self.err(loc, key, f"config file {ref!r} not found (looked beside {self.shown}, in "
+                     f"{_shown(self.root) or '.'} and in armstone's starter project)")
+        return found
 
     def _load_config(self, ref: str, loc: Loc | None, key: str) -> Located | None:
         path = self._config_file(ref, loc, key)
@@ -233,21 +256,23 @@ class _Resolver:
                              entry.description, require)
 
     def _files(self, name: str, model: StageConfig, merged: Located) -> tuple[dict[str, Any] | None, dict[str, str]]:
+        from armstone.pipeline.project import find_file
+
         config_json = model.model_dump(mode="json")
         files: dict[str, str] = {}
         ok = True
         for key_path, value in list(file_fields(model)):
             loc = merged.loc(key_path)
             base = self.sources.get(loc.file).parent if loc and loc.file in self.sources else Path.cwd()
-            target = (base / value).resolve()
-            if not target.is_file():
-                self.err(loc, ".".join(map(str, (name, *key_path))), f"file {value!r} not found (looked at {_shown(target)})")
+            found = find_file(value, [base, self.root])
+            if found is None:
+                self.err(loc, ".".join(map(str, (name, *key_path))),
+                         f"file {value!r} not found (looked at {_shown((base / value).resolve())}, in the project "
+                         "root and in armstone's starter project)")
                 ok = False
                 continue
-            try:
-                rel = target.relative_to(self.root).as_posix()
-            except ValueError:
-                rel = str(target)
+            target = found
+            rel = _key_path(target, self.root)
             files[rel] = sha256_file(target)
             _set_model_path(model, key_path, str(target))
             _set_json_path(config_json, key_path, rel)

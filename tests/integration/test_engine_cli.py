@@ -138,3 +138,22 @@ def test_metrics_diff_never_truncates_and_filters(tmp_path: Path, inproc) -> Non
     code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--only", "simulate.*", "--only", "*same",
                            "--changed", "--json"], tmp_path)
     assert set(json.loads(out)) == {"simulate.layer0.ee_mean_mm"}
+
+
+def test_init_copies_a_starter_project_that_resolves(tmp_path: Path, inproc) -> None:
+    code, out, _ = inproc(["init", "proj"], tmp_path)
+    assert code == 0 and "wrote" in out
+    proj = tmp_path / "proj"
+    assert (proj / "pipelines" / "smoke.yaml").is_file() and (proj / "tasks" / "smoke.yaml").is_file()
+    code, _, err = inproc(["init", "proj"], tmp_path)
+    assert code == 2 and "--force" in err  # nothing is overwritten unasked
+    code, out, _ = inproc(["pipeline", "show", "smoke"], proj)
+    assert code == 0 and f"file: {proj / 'pipelines' / 'smoke.yaml'}" in out
+
+
+def test_a_pipeline_alone_in_a_folder_finds_armstones_configs(tmp_path: Path, inproc) -> None:
+    root = Path(__file__).resolve().parents[2]
+    (tmp_path / "mine.yaml").write_text((root / "pipelines" / "smoke.yaml").read_text())
+    code, out, err = inproc(["pipeline", "show", "mine.yaml"], tmp_path)
+    assert code == 0, err
+    assert "simulate:" in out
