@@ -65,7 +65,12 @@ def robot_for_log(urdf_path: str | Path, joint_names: Sequence[str], package_dir
         c = m.find("color")
         if m.get("name") and c is not None and c.get("rgba"):
             colours[m.get("name")] = tuple(float(v) for v in c.get("rgba").split())
-    order, todo = [], [tree.root_link]
+    children = {j.child for j in tree.joints.values()}
+    roots = [name for name in tree.links if name not in children]
+    if len(roots) != 1:
+        raise ValueError(f"{path}: expected one root link, found {roots}")
+    root_link = roots[0]
+    order, todo = [], [root_link]
     while todo:  # breadth first from the root: parents before children
         link = todo.pop(0)
         for j in tree.joints.values():
@@ -100,7 +105,7 @@ def robot_for_log(urdf_path: str | Path, joint_names: Sequence[str], package_dir
                 c = geom.find("cylinder")
                 d, L = 2 * float(c.get("radius")), float(c.get("length"))
                 visuals.append(LinkVisual(name, "cylinder", T, rgba, (d, d, L)))
-    return RobotForLog(path.read_text(), tree.root_link, joints, q_index, visuals)
+    return RobotForLog(path.read_text(), root_link, joints, q_index, visuals)
 
 
 def link_frames(robot: RobotForLog, q: np.ndarray) -> tuple[list[tuple[str, str]], np.ndarray, np.ndarray]:

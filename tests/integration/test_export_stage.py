@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from armstone.pipeline.store import Store
-from armstone.pipeline.testing import run_stage
+from stage_runner import run_stage
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOT_DIR = ROOT / "tests" / "data" / "armstone_robot"
