@@ -106,9 +106,38 @@ def pipeline_run(
             from armstone.io.foxglove_live import stop_live
 
             stop_live()
+    if not dry_run and result.folder is not None:
+        _write_run_reports(p, result, sets)
     broken = broken_requirements({n: st.require for n, st in p.stages.items()}, result.metrics)
     if broken:
         _fail(3, "\n".join(["the run finished, but its results break what the pipeline requires:", *broken]))
+
+
+def _write_run_reports(p: Any, result: Any, sets: list[str]) -> None:
+    """The run's own copy of each report page, headed by the date, command line, overrides and commit."""
+    import shlex
+    from datetime import datetime, timezone
+
+    from armstone.viz.report_header import git_commit, with_run_header
+
+    reports = [(name, art) for name, art in result.artifacts.items() if p.stages[name].kind == "report"]
+    if not reports:
+        return
+    package = Path(__file__).resolve().parent
+    fields = [
+        ("date", datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")),
+        ("command", shlex.join(["armstone", *sys.argv[1:]])),
+        ("overrides", ", ".join(sets) if sets else "none"),
+        ("armstone", f"{__version__}, commit {git_commit(package.parent)}"),
+        ("pipeline", str(p.path)),
+        ("run folder", str(result.folder.dir)),
+    ]
+    for name, art in reports:
+        out = result.folder.dir if len(reports) == 1 else result.folder.dir / name
+        out.mkdir(parents=True, exist_ok=True)
+        for page in ("report.html", "timings.html"):
+            if art.exists(page):
+                (out / page).write_text(with_run_header(art.path(page).read_text(), fields, art.dir))
 
 
 def _executor(kind: str, workers: int | None, address: str | None) -> Any:
@@ -358,6 +387,14 @@ def report_cmd(run: Annotated[str, typer.Argument(help="run folder, pipeline nam
     from armstone.pipeline.runs import find_run
 
     folder = find_run(run, runs_dir)
+    own = folder.dir / "report.html"  # the run's copy, headed by its date, command line and overrides
+    if own.is_file():
+        typer.echo(str(own))
+        if open_:
+            import webbrowser
+
+            webbrowser.open(own.as_uri())
+        return
     status = folder.status()
     reports = [d for d in status.get("decisions", []) if d["kind"] == "report"]
     if not reports:

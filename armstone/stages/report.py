@@ -41,6 +41,10 @@ class ReportConfig(StageConfig):
                                 "listed as a disagreement, % (chosen here: beyond run-to-run spread of the paper's "
                                 "own layers, whose means vary by up to a factor of three)")
     bin_s: Seconds = Field(5.0, gt=0, description="time bins of Fig. 9, s (chosen here: 15 cm of path at 3 cm/s)")
+    anomaly_factor: float = Field(2.0, gt=1, description="a layer whose base deviation or EE error is this many "
+                                  "times the median of its run's other layers is listed as an anomaly (chosen here: "
+                                  "the paper's own layers vary by up to a factor of three in Table I's mean, so 2x "
+                                  "above the median of the rest flags a layer worth a look without flagging every run)")
 
 
 def _layer_view(art, L: int, info: dict[str, Any], sim_key: str | None, timings: dict[str, float]):
@@ -155,8 +159,9 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
         title=cfg.title or f"armstone report: {name}", dpi=cfg.dpi, closeup_size_m=cfg.closeup_size_m,
         closeup_layer=cfg.closeup_layer,
         closeup_center_m=tuple(cfg.closeup_center_m) if cfg.closeup_center_m else None,
-        disagree_pct=cfg.disagree_pct, bin_s=cfg.bin_s)
-    result = build_report(runs, task_view, upstream, ctx.out.path, settings, cfg.model_dump(mode="json"))
+        disagree_pct=cfg.disagree_pct, bin_s=cfg.bin_s, anomaly_factor=cfg.anomaly_factor)
+    sim_metrics = {a.key: dict(a.metrics) for a in ctx.input_list("simulations")}
+    result = build_report(runs, task_view, upstream, ctx.out.path, settings, cfg.model_dump(mode="json"), sim_metrics)
     rows = measured_rows(runs)
     ctx.out.save_json("report.json", {
         "format": "armstone.report/1",
@@ -172,7 +177,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="3",
+    version="4",  # 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
     config=ReportConfig,
     run=run,
     inputs={

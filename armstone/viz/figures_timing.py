@@ -56,26 +56,43 @@ _LAYER_TIME = re.compile(r"^layer(\d+)\.(.+_s)$")
 
 
 def planning_figure(upstream: Sequence[UpstreamView], path: str | Path, *, dpi: int) -> Path | None:
-    """Per-layer wall-clock times the planning stages report (timings named ``layer<L>.<name>_s``)."""
-    series: dict[str, dict[int, float]] = {}
+    """Per-layer wall-clock times the planning stages report (timings named ``layer<L>.<name>_s``).
+
+    One panel per stage, on a log axis: a 1,700 s print duration and a 1 s planning time both stay
+    readable. Every series has its own colour (up to 20) and the legends sit beside the panels.
+    """
+    from matplotlib import colormaps
+
+    series: dict[str, dict[str, dict[int, float]]] = {}
     for up in upstream:
         for name, value in sorted(up.timings.items()):
             m = _LAYER_TIME.match(name)
-            if m and value is not None and np.isfinite(value):
-                series.setdefault(f"{up.stage}: {m.group(2)}", {})[int(m.group(1))] = float(value)
+            if m and value is not None and np.isfinite(value) and value > 0:
+                series.setdefault(up.stage, {}).setdefault(m.group(2), {})[int(m.group(1))] = float(value)
     if not series:
         return None
-    layers = sorted({L for s in series.values() for L in s})
-    names = sorted(series)
-    width = 0.8 / len(names)
-    with figure(path, 7.0, 3.0, dpi) as (fig, ax):
-        for k, name in enumerate(names):
-            xs = [L + 1 + (k - (len(names) - 1) / 2) * width for L in layers if L in series[name]]
-            ys = [series[name][L] for L in layers if L in series[name]]
-            ax.bar(xs, ys, width=width, color=CYCLE[k % len(CYCLE)], label=name)
-        ax.set_xticks([L + 1 for L in layers])
-        ax.set_xlabel("layer")
-        ax.set_ylabel("time (s)")
-        ax.set_title("Planning times per layer (as the planning stages report them)")
-        ax.legend(loc="upper right", fontsize=7)
+    stages = sorted(series)
+    layers = sorted({L for per in series.values() for s in per.values() for L in s})
+    palette = [colormaps["tab20"](i) for i in (0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 1, 3, 5, 7, 9, 11, 13, 15, 17, 19)]
+    k = 0
+    with figure(path, 8.0, 1.2 + 1.9 * len(stages), dpi, nrows=len(stages), ncols=1, sharex=True) as (fig, axes):
+        axes = np.atleast_1d(axes)
+        for ax, stage in zip(axes, stages):
+            names = sorted(series[stage])
+            width = 0.8 / len(names)
+            for j, name in enumerate(names):
+                xs = [L + 1 + (j - (len(names) - 1) / 2) * width for L in layers if L in series[stage][name]]
+                ys = [series[stage][name][L] for L in layers if L in series[stage][name]]
+                ax.bar(xs, ys, width=width, color=palette[k % len(palette)], label=name)
+                k += 1
+            ax.set_yscale("log")
+            values = [v for s_ in series[stage].values() for v in s_.values()]
+            # whole decades, so bar heights compare by eye (a log axis would otherwise zoom on 1700-1731 s)
+            ax.set_ylim(10.0 ** np.floor(np.log10(min(values))), 10.0 ** (np.ceil(np.log10(max(values) * 1.01))))
+            ax.set_ylabel("wall time (s, log)")
+            ax.set_title(f"{stage}", loc="left")
+            ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7, frameon=False)
+        axes[-1].set_xticks([L + 1 for L in layers])
+        axes[-1].set_xlabel("layer")
+        fig.suptitle("Planning times per layer, as the planning stages report them")
     return Path(path)

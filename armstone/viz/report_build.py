@@ -42,6 +42,7 @@ class ReportSettings:
     closeup_center_m: tuple[float, float] | None
     disagree_pct: float
     bin_s: float
+    anomaly_factor: float = 2.0
 
 
 @dataclass
@@ -62,7 +63,8 @@ def measured_rows(runs: Sequence[RunView]) -> list[MeasuredLayer]:
 
 def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Sequence[UpstreamView],
                  out: str | Path | Callable[[str], Path], settings: ReportSettings,
-                 report_config: Mapping[str, Any]) -> ReportResult:
+                 report_config: Mapping[str, Any],
+                 sim_metrics: Mapping[str, Mapping[str, float]] | None = None) -> ReportResult:
     """Write ``report.html`` and its PNGs under ``out_dir``.
 
     Parameters
@@ -77,7 +79,10 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     settings : ReportSettings
     report_config : mapping
         The report's own resolved config, printed in the provenance section.
+    sim_metrics : mapping, optional
+        Simulation key -> its metrics (joint-limit hits for the anomalies list).
     """
+    from armstone.viz.report_anomalies import anomalies_section, find_anomalies
     from armstone.viz.figures_base import base_paths_figure
     from armstone.viz.figures_closeup import closeup_figure
     from armstone.viz.figures_localisation import ee_error_figure
@@ -114,7 +119,9 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
         p, extra = result if isinstance(result, tuple) else (result, "")
         figs.append((f"{folder}/{Path(p).name}", caption + (f"; {extra}." if extra else ".")))
 
-    body: list[str] = [sections.runs_section(runs, task), sections.findings_section(findings),
+    anomalies = find_anomalies(runs, sim_metrics or {}, settings.anomaly_factor)
+    body: list[str] = [anomalies_section(anomalies, settings.anomaly_factor),
+                       sections.runs_section(runs, task), sections.findings_section(findings),
                        sections.table1_section(comparison, keys, settings.disagree_pct)]
     disagree_html, n_disagree = sections.disagreements_section(comparison, runs, settings.disagree_pct)
     body.append(disagree_html)
@@ -162,6 +169,9 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
         add(print_figure(r, task, fig_dir / f"print_run{k}.png", dpi=settings.dpi),
             f"Printed result of {r.label}: each layer's deposited bead (the true nozzle path while extruding)")
     figure_block("The printed result (Fig. 8, Fig. 10)", n)
+    from armstone.viz.report_view3d import view3d_section
+
+    body.append(view3d_section(runs, task))
 
     n = len(figs)
     add(solve_time_figure(runs, path_for("timings/solve_time.png"), dpi=settings.dpi),
@@ -189,5 +199,6 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
         "claims_fail": float(status.count("does not hold")),
         "claims_not_tested": float(status.count("not tested")),
         "paper_disagreements": float(n_disagree),
+        "anomalies": float(len(anomalies)),
     }
     return ReportResult(html=html_path, figures=[p for p, _ in figs], metrics=metrics, timings_html=timings_path)

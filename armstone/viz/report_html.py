@@ -1,4 +1,4 @@
-"""HTML pieces of the report: one self-contained page (inline CSS, relative PNGs, no scripts)."""
+"""HTML pieces of the report: one self-contained page (inline CSS, relative PNGs, one inline script: the 3D view)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,11 @@ figcaption { font-size: 0.85em; color: #444; margin-top: 0.3em; }
 .status-not-tested { color: #777; font-weight: bold; }
 .note { background: #fff8e1; border-left: 4px solid #f0b400; padding: 0.5em 0.8em; }
 details { margin: 0.4em 0; } summary { cursor: pointer; }
+.scroll { overflow-x: auto; max-width: 100%; }
+td { white-space: nowrap; } td.l { white-space: normal; }
+table.run-header { font-size: 0.85em; margin-top: 0; } table.run-header th { text-align: left; }
+table.run-header td { text-align: left; white-space: normal; word-break: break-all; }
+ul.anomalies li { margin: 0.2em 0; } p.ok { color: #1a7f37; }
 """
 
 
@@ -60,7 +65,7 @@ def table(headers: Sequence[str], rows: Iterable[Sequence[str]], left: int = 1) 
 
     A cell may be given as ``(html, css_class)`` to colour it.
     """
-    out = ["<table><thead><tr>"]
+    out = ['<div class="scroll"><table><thead><tr>']
     out += [f'<th class="{"l" if k < left else ""}">{h}</th>' for k, h in enumerate(headers)]
     out.append("</tr></thead><tbody>")
     for row in rows:
@@ -70,7 +75,7 @@ def table(headers: Sequence[str], rows: Iterable[Sequence[str]], left: int = 1) 
             classes = " ".join(c for c in ("l" if k < left else "", cls) if c)
             out.append(f'<td class="{classes}">{html}</td>' if classes else f"<td>{html}</td>")
         out.append("</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "".join(out)
 
 

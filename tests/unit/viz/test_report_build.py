@@ -36,7 +36,8 @@ def test_the_page_shows_every_figure_it_names_and_nothing_is_fetched(built):
     for s in srcs:
         assert (out / s).is_file() and (out / s).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not re.search(r"(src|href)=\"(https?:)?//", html)
-    assert "<script" not in html
+    assert not re.search(r"<script[^>]* src=", html)  # the 3D view's script is inline: nothing to fetch
+    assert html.count("<script") == 2 and 'id="view3d"' in html
     # base paths per layer, close-ups and prints per run, Table I, Fig. 9, solve time, planning
     assert res.metrics["figures"] == 2 + 2 + 2 + 1 + 1 + 1 + 1
 

@@ -1,0 +1,40 @@
+"""A run's own copy of its report: the same page, headed by what made this run.
+
+The report artifact is the same for the same results, so it cannot say when or how a run was
+made. ``pipeline run`` writes a copy of ``report.html`` (and ``timings.html``) into the run folder
+with a header: the date, the command line, the overrides, armstone's version and git commit. A
+``<base>`` element points the page's figures at the artifact, so nothing is copied twice and the
+page still opens offline.
+"""
+
+from __future__ import annotations
+
+import html as _html
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def with_run_header(page: str, fields: Sequence[tuple[str, str]], artifact_dir: Path) -> str:
+    """``page`` with a ``<base>`` on ``artifact_dir`` and a header table of ``fields`` under its title."""
+    base = f'<base href="{_html.escape(artifact_dir.resolve().as_uri())}/">'
+    rows = "".join(f"<tr><th>{_html.escape(k)}</th><td><code>{_html.escape(v)}</code></td></tr>" for k, v in fields)
+    header = f'<table class="run-header">{rows}</table>'
+    page = page.replace("<head>", "<head>" + base, 1)
+    return re.sub(r"(</h1>)", lambda m: m.group(1) + header, page, count=1)
+
+
+def git_commit(folder: Path) -> str:
+    """The git commit ``folder`` is checked out at (with ``+changes`` when the tree is dirty), or a sentence."""
+    import subprocess
+
+    try:
+        head = subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        if head.returncode != 0:
+            return "not a git checkout"
+        dirty = subprocess.run(["git", "-C", str(folder), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+        return head.stdout.strip() + (" +changes" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "git not available"

@@ -1,0 +1,25 @@
+"""A run's own report copy: the header says when and how the run was made; figures point at the artifact."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from armstone.viz.report_header import git_commit, with_run_header
+
+
+def test_header_and_base(tmp_path):
+    art = tmp_path / "store" / "artifacts" / "abc"
+    art.mkdir(parents=True)
+    page = '<!DOCTYPE html><html><head><meta charset="utf-8"></head><body><h1>t</h1><img src="fig/a.png"></body></html>'
+    out = with_run_header(page, [("command", "armstone pipeline run smoke --set 'a.b=<1>'"), ("overrides", "a.b=<1>")], art)
+    assert f'<base href="{art.resolve().as_uri()}/">' in out
+    head, body = out.split("</h1>", 1)
+    assert body.startswith('<table class="run-header">') and "&lt;1&gt;" in body and "<1>" not in body
+    assert '<img src="fig/a.png">' in out  # resolved against the base: the artifact's figure
+
+
+def test_git_commit_of_this_checkout_and_of_a_plain_folder(tmp_path):
+    root = Path(__file__).resolve().parents[3]
+    sha = git_commit(root)
+    assert len(sha.split()[0]) == 40 or sha == "git not available"
+    assert git_commit(tmp_path) in ("not a git checkout", "git not available")
