@@ -105,3 +105,55 @@ def test_live_is_off_by_default():
     from armstone.io.foxglove_live import live_context
 
     assert live_context() is None
+
+
+@pytest.mark.slow
+def test_the_simulate_stage_serves_its_layer_live_while_it_runs(tmp_path, live):
+    """A real simulation (pybullet, the MPC) with the live server on: a loopback client subscribed
+    to /tf receives the robot's frames while the layer runs; the layer's files are as without it."""
+    import threading
+
+    import websocket
+    from stage_runner import run_stage
+    from test_simulate_stage import _config, _inputs, _stage
+
+    from armstone.io.run_clock import DEFAULT_RUN_START_UTC, run_start_ns
+    from armstone.pipeline.store import Store
+
+    port, _ = live
+    got: list[int] = []
+    stop = threading.Event()
+    ws = websocket.create_connection(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], timeout=1)
+
+    def client():
+        subscribed = False
+        while not stop.is_set():
+            try:
+                frame = ws.recv()
+            except websocket.WebSocketTimeoutException:
+                continue
+            except websocket.WebSocketException:
+                return
+            if isinstance(frame, str):
+                msg = json.loads(frame)
+                if msg["op"] == "advertise" and not subscribed:
+                    tf = [c for c in msg["channels"] if c["topic"] == "/tf"]
+                    if tf:
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": tf[0]["id"]}]}))
+                        subscribed = True
+            elif frame[0] == 1:
+                got.append(struct.unpack_from("<IQ", frame, 1)[1])
+
+    thread = threading.Thread(target=client, daemon=True)
+    thread.start()
+    store = Store(tmp_path / "store")
+    try:
+        art = run_stage(_stage(), _config(layers=[0]), _inputs(store), tmp_path, store=store)
+    finally:
+        stop.set()
+        thread.join(timeout=10)
+        ws.close()
+    assert art.metrics["layer0.diverged"] == 0.0
+    start = run_start_ns(DEFAULT_RUN_START_UTC)
+    assert len(got) > 100, len(got)  # 11.7 s of layer at 30 frames a simulated second, minus the first ones
+    assert got == sorted(got) and start < got[0] and got[-1] <= start + 12 * 10**9
