@@ -59,7 +59,7 @@ def _every(t_s: np.ndarray, rate_hz: float) -> np.ndarray:
     return np.flatnonzero(rate_ticks(t_s, rate_hz))
 
 
-def _thin(points: np.ndarray, spacing_m: float) -> np.ndarray:
+def thin_polyline(points: np.ndarray, spacing_m: float) -> np.ndarray:
     """Keep points at least ``spacing_m`` apart along the polyline (and the last one)."""
     if len(points) < 3 or spacing_m <= 0:
         return points
@@ -134,7 +134,7 @@ def _color(rgba):
     return Color(r=r, g=g, b=b, a=a)
 
 
-def _line_entity(t_ns: int, entity_id: str, frame_id: str, points_xyz: np.ndarray, rgba, thickness: float,
+def line_entity(t_ns: int, entity_id: str, frame_id: str, points_xyz: np.ndarray, rgba, thickness: float,
                  metadata: dict[str, str] | None = None):
     from foxglove.messages import KeyValuePair, LinePrimitive, LinePrimitiveLineType, Point3, SceneEntity
 
@@ -145,7 +145,7 @@ def _line_entity(t_ns: int, entity_id: str, frame_id: str, points_xyz: np.ndarra
                        metadata=[KeyValuePair(key=k, value=v) for k, v in (metadata or {}).items()])
 
 
-def _robot_entities(t_ns: int, robot: RobotForLog | None, base_size_m, bead_width_m: float) -> list:
+def robot_entities(t_ns: int, robot: RobotForLog | None, base_size_m, bead_width_m: float) -> list:
     from foxglove.messages import CubePrimitive, CylinderPrimitive, ModelPrimitive, SceneEntity, SpherePrimitive, Vector3
 
     from armstone.robot.rotations import quat_wxyz_from_matrix
@@ -226,16 +226,16 @@ def write_layer_log(
                                       **_flat({k: v for k, v in trace.meta.items() if k != "wall_time_s"})})
         if robot is not None:
             w.robot_description(t0, robot.urdf)
-        w.scene("/scene/robot", t0, _robot_entities(t0, robot, base_size_m, bead_width_m))
-        path_pts = _thin(np.asarray(print_path_xyz, dtype=float), spacing)
+        w.scene("/scene/robot", t0, robot_entities(t0, robot, base_size_m, bead_width_m))
+        path_pts = thin_polyline(np.asarray(print_path_xyz, dtype=float), spacing)
         base_pts = np.asarray(base_path_xyyaw, dtype=float)
-        base_pts = _thin(np.column_stack([base_pts[:, :2], np.zeros(len(base_pts))]), spacing)
+        base_pts = thin_polyline(np.column_stack([base_pts[:, :2], np.zeros(len(base_pts))]), spacing)
         w.scene("/scene/reference", t0, [
-            _line_entity(t0, "print_path", "world", path_pts, (0.2, 0.5, 1.0, 0.6), bead_width_m,
+            line_entity(t0, "print_path", "world", path_pts, (0.2, 0.5, 1.0, 0.6), bead_width_m,
                          metadata={"layer": str(trace.layer)}),
-            _line_entity(t0, "base_reference", "world", base_pts, (0.2, 0.8, 0.3, 0.8), 0.01),
+            line_entity(t0, "base_reference", "world", base_pts, (0.2, 0.8, 0.3, 0.8), 0.01),
         ])
-        earlier = [_line_entity(t0, f"layer{i}", "world", _thin(np.asarray(p, float), spacing), (0.6, 0.6, 0.6, 1.0),
+        earlier = [line_entity(t0, f"layer{i}", "world", thin_polyline(np.asarray(p, float), spacing), (0.6, 0.6, 0.6, 1.0),
                                 bead_width_m)
                    for i, p in enumerate(earlier_beads_xyz) if len(p)]
         if earlier:
@@ -258,7 +258,7 @@ def write_layer_log(
                 lo = max(start - 1, 0)
                 mask = trace.extruding[lo:stop]
                 tn = int(t_ns_all[stop - 1])
-                ents = [_line_entity(tn, f"bead{k:06d}_{j}", "world", trace.ee_true[lo + a:lo + b, :3],
+                ents = [line_entity(tn, f"bead{k:06d}_{j}", "world", trace.ee_true[lo + a:lo + b, :3],
                                      (0.85, 0.35, 0.25, 1.0), bead_width_m)
                         for j, (a, b) in enumerate(_runs(mask)) if b - a >= 2]
                 if ents:

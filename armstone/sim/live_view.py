@@ -59,20 +59,20 @@ class LiveView:
         return self.start_ns + int(round(self.k * self.dt_s * 1e9))
 
     def _static(self, t_ns: int) -> None:
-        from armstone.sim.layer_log import _line_entity, _robot_entities, _thin
+        from armstone.sim.layer_log import line_entity, robot_entities, thin_polyline
 
         if self.robot is not None:
             self.log.robot_description(t_ns, self.robot.urdf)
-        self.log.scene("/scene/robot", t_ns, _robot_entities(t_ns, self.robot, self.base_size_m, self.bead_width_m))
+        self.log.scene("/scene/robot", t_ns, robot_entities(t_ns, self.robot, self.base_size_m, self.bead_width_m))
         base = np.column_stack([self._base_path[:, :2], np.zeros(len(self._base_path))])
         self.log.scene("/scene/reference", t_ns, [
-            _line_entity(t_ns, "print_path", "world", _thin(self._path, 0.005), (0.2, 0.5, 1.0, 0.6), self.bead_width_m),
-            _line_entity(t_ns, "base_reference", "world", _thin(base, 0.005), (0.2, 0.8, 0.3, 0.8), 0.01)])
+            line_entity(t_ns, "print_path", "world", thin_polyline(self._path, 0.005), (0.2, 0.5, 1.0, 0.6), self.bead_width_m),
+            line_entity(t_ns, "base_reference", "world", thin_polyline(base, 0.005), (0.2, 0.8, 0.3, 0.8), 0.01)])
 
     def step(self, state: Any) -> None:
         """The plant's true state after a step (``base_xyyaw``, ``q``, ``ee``)."""
         from armstone.io.ros2_bag import base2nozzle
-        from armstone.sim.layer_log import _line_entity
+        from armstone.sim.layer_log import line_entity
 
         self.k += 1
         t_s = self.k * self.dt_s
@@ -102,7 +102,7 @@ class LiveView:
             self._next_bead += 1.0
             pts = np.asarray(self._bead[max(self._bead_from - 1, 0):])
             if len(pts) >= 2:
-                self.log.scene("/scene/bead", t_ns, [_line_entity(t_ns, f"layer{self.layer}_bead{self.k:08d}", "world",
+                self.log.scene("/scene/bead", t_ns, [line_entity(t_ns, f"layer{self.layer}_bead{self.k:08d}", "world",
                                                                   pts, (0.85, 0.35, 0.25, 1.0), self.bead_width_m)])
             self._bead_from = len(self._bead)
 

@@ -86,7 +86,7 @@ _SCRIPT = """
 """
 
 
-def _thin(points: np.ndarray, max_points: int) -> list[list[float]]:
+def _decimate(points: np.ndarray, max_points: int) -> list[list[float]]:
     p = np.asarray(points, dtype=float)
     p = p[np.isfinite(p).all(axis=1)]
     if len(p) > max_points:
@@ -102,12 +102,12 @@ def view3d_lines(runs: Sequence[RunView], task: TaskView | None, max_points: int
         for k, (L, xy) in enumerate(sorted(task.layers.items())):
             z = np.full((len(xy), 1), task.layers_z.get(L, 0.0))
             design.append({"group": "design", "legend": k == 0, "colour": "#444444", "width": 1, "dash": True,
-                          "layer": int(L) + 1, "p": _thin(np.hstack([np.asarray(xy, float), z]), max_points)})
+                          "layer": int(L) + 1, "p": _decimate(np.hstack([np.asarray(xy, float), z]), max_points)})
     for r in runs:
         for k, lv in enumerate(r.layers.values()):
             if len(lv.bead_xyz):
                 lines.append({"group": f"printed: {r.label}", "legend": k == 0, "colour": r.colour, "width": 2,
-                              "dash": False, "layer": lv.number, "p": _thin(lv.bead_xyz, max_points)})
+                              "dash": False, "layer": lv.number, "p": _decimate(lv.bead_xyz, max_points)})
     return lines + design
 
 

@@ -157,3 +157,12 @@ def test_a_pipeline_alone_in_a_folder_finds_armstones_configs(tmp_path: Path, in
     code, out, err = inproc(["pipeline", "show", "mine.yaml"], tmp_path)
     assert code == 0, err
     assert "simulate:" in out
+
+
+def test_live_is_announced_on_loopback_and_stopped(tmp_path: Path, inproc) -> None:
+    from armstone.io.foxglove_live import live_context
+
+    proj = make_project(tmp_path)
+    code, out, _ = inproc(["pipeline", "run", "demo", "--live", "--live-port", "0"], proj)
+    assert code == 0 and "live view: ws://127.0.0.1:" in out
+    assert live_context() is None  # the server stops with the run
