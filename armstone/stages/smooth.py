@@ -76,7 +76,7 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="smooth",
-    version="1",
+    version="2",  # 2: reference.png no longer promises a feasible region it does not draw (issue 19)
     config=SmoothConfig,
     run=run,
     inputs={

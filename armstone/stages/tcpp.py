@@ -247,7 +247,7 @@ def _transits(cfg: TcppConfig, inputs, layer_paths):
 
 STAGE = StageDef(
     name="tcpp",
-    version="1",
+    version="2",  # 2: path.png no longer promises a feasible region it does not draw (issue 19)
     config=TcppConfig,
     run=run,
     inputs={

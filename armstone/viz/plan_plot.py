@@ -75,7 +75,8 @@ def plot_layer_plan(
             ax.plot(xy[:, 0], xy[:, 1], color=_EARLIER, lw=0.4)
         ax.plot(layer_xyz_m[:, 0], layer_xyz_m[:, 1], color=_LAYER, lw=0.4, label=f"print path, layer {layer + 1}")
         track = ref_xyyaw if ref_xyyaw is not None else nodes[:, :3]
-        if region_bounds is not None and ref_xyyaw is not None:
+        drew_regions = region_bounds is not None and ref_xyyaw is not None
+        if drew_regions:
             sel = slice(None, None, max(1, region_every))
             cx, cy = ref_xyyaw[sel, 0], ref_xyyaw[sel, 1]
             lo, hi = region_bounds[0][sel], region_bounds[1][sel]
@@ -97,7 +98,8 @@ def plot_layer_plan(
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-        ax.set_title(f"Layer {layer + 1}: base path and feasible region")
+        # the title promises only what is drawn (tcpp and smooth have no regions yet)
+        ax.set_title(f"Layer {layer + 1}: base path" + (" and feasible region" if drew_regions else ""))
         fig.legend(loc="outside lower center", ncols=3)
     return path
 

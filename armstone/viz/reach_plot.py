@@ -52,7 +52,8 @@ def plot_horizontal_slices(
     """
     plt = _plt()
     n = len(heights_m)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.0), squeeze=False)
+    # constrained layout and one shared y axis: the panels' labels do not run into each other
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.0), squeeze=False, sharey=True, layout="constrained")
     t = rm.base2arm[:3, 3]
     xs, ys = rm.voxel_centres(0) + t[0], rm.voxel_centres(1) + t[1]
     res = rm.resolution_m
@@ -70,11 +71,11 @@ def plot_horizontal_slices(
         ax.plot(t[0], t[1], "r+", ms=8)
         ax.set_title(f"RI ({which}) at z = {h * 100:.1f} cm")
         ax.set_xlabel("x base (m)")
-        ax.set_ylabel("y base (m)")
         ax.set_aspect("equal")
+    axes[0][0].set_ylabel("y base (m)")
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="RI")
     path = Path(path)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.1)
     plt.close(fig)
     return path
 
@@ -104,7 +105,7 @@ def plot_arm_plane(
     xs, zs = rm.voxel_centres(0) + t[0], rm.voxel_centres(2) + t[2]
     res = rm.resolution_m
     extent = (xs[0] - res / 2, xs[-1] + res / 2, zs[0] - res / 2, zs[-1] + res / 2)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), squeeze=False, sharey=True, layout="constrained")
     im = None
     for ax, which in zip(axes[0], ("all", "print")):
         grid = rm.ri[which][:, iy, :]
@@ -115,10 +116,10 @@ def plot_arm_plane(
         ax.axhline(0.0, color="0.6", lw=0.8)
         ax.set_title(f"RI ({which}) in the arm's plane (y = 0)")
         ax.set_xlabel("x base (m)")
-        ax.set_ylabel("z (m)")
         ax.set_aspect("equal")
+    axes[0][0].set_ylabel("z (m)")
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="RI")
     path = Path(path)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.1)
     plt.close(fig)
     return path
