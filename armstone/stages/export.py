@@ -39,11 +39,6 @@ class ExportConfig(StageConfig):
         return v
 
 
-def _layers_of(art) -> list[int]:
-    heads = {name.split("/")[0] for name in art.files() if name.endswith("/trace.npz")}
-    return sorted(int(h[5:]) for h in heads if h.startswith("layer") and h[5:].isdigit())
-
-
 def run(ctx: StageContext[ExportConfig]) -> dict[str, float]:
     import numpy as np
 
@@ -55,11 +50,12 @@ def run(ctx: StageContext[ExportConfig]) -> dict[str, float]:
 
     cfg = ctx.config
     sim = ctx.input("simulate")
-    model = RobotModel.load(ctx.input("robot").path("robot.json"))
-    layers = _layers_of(sim)
+    sim_dir = sim.checked_dir()
+    model = RobotModel.load_dir(ctx.input("robot").checked_dir())
+    layers = SimTrace.layers(sim_dir)
     if not layers:
-        raise InputError(f"{sim!r} holds no layer<L>/trace.npz to export")
-    traces = [SimTrace.load(sim.path(f"layer{L}/trace.npz")) for L in layers]
+        raise InputError(f"{sim!r} holds no simulated layer to export")
+    traces = [SimTrace.load_layer(sim_dir, L) for L in layers]
     dt = float(traces[0].meta.get("dt_s", 0.01))
     starts = layer_starts_ns([tr.duration_s for tr in traces], dt, run_start_ns(cfg.start_time_utc))
     bag = [BagLayer(tr.t_s, tr.q, tr.u_cmd, tr.base_true, tr.base_ref, tr.ee_true, tr.ee_ref) for tr in traces]
