@@ -41,6 +41,7 @@ WRITES: dict[str, set[str]] = {
     "regions": {FeasibleRegions.FILE},
     "simulate": {SimTrace.FILE, SimTrace.TIMINGS_FILE, DepositedBead.FILE},
     "evaluate": {*LayerEvaluationFiles.FILES.values(), EvaluationDoc.FILE, EvaluationDoc.TIMINGS_FILE},
+    "export": set(),  # the ROS 2 bag is for people and ROS tools, no stage reads it
 }
 #: Stage -> npz keys another stage would read (the evaluation's, which the report draws).
 KEYS: dict[str, set[str]] = {
