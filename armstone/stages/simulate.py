@@ -8,7 +8,9 @@ bead it actually lays (the true nozzle path) is the obstacle of the layers after
 task that this run does not simulate counts as printed exactly as planned.
 
 Files per layer ``L``: ``layer<L>/trace.npz`` (:class:`armstone.sim.SimTrace`, 100 Hz),
-``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove),
+``layer<L>/bead.npz`` (:class:`armstone.sim.DepositedBead`), ``layer<L>/log.mcap`` (Foxglove: official
+``foxglove.*`` protobuf schemas, the arm drawn from the URDF, layers one after another on one
+timeline from ``log.start_time_utc``),
 ``layer<L>/commands.csv`` (the commanded velocities at 100 Hz), and the wall-clock sidecar
 ``layer<L>/timings.npz`` (each MPC solve's wall time): every other file is the same for the same
 config, whether the run was interrupted and resumed or not. Wall-clock metrics (solve times,
@@ -26,12 +28,12 @@ it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged ==
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
+from armstone.io.run_clock import DEFAULT_RUN_START_UTC
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.pipeline.units import Hertz, Metres, MetresPerSecond, Radians, RadiansPerSecond, Seconds
 from armstone.stages.mpc_config import MPCConfig
@@ -204,6 +206,20 @@ class LogConfig(StageConfig):
     scene_rate_hz: Hertz = Field(1.0, ge=0, description="/scene/bead updates a second (chosen here: each adds the bead laid since the last)")
     scene_point_spacing_m: Metres = Field(0.005, ge=0, description="spacing of the static paths' points, m (chosen here: twice the task's 2.5 mm sampling)")
     compression: Literal["zstd", "lz4", "none"] = Field("zstd", description="MCAP chunk compression")
+    start_time_utc: str = Field(DEFAULT_RUN_START_UTC, description="when the first simulated layer starts on the "
+                                "logs' timeline, ISO 8601 UTC; each layer starts a tick after the previous one ended "
+                                "(chosen here: a fixed instant, so the same config gives the same files; set it to "
+                                "when the print ran)")
+    robot: bool = Field(True, description="draw the robot in the log: its URDF on /robot_description, a frame per "
+                        "link on /tf and its meshes in /scene/robot (about 1 MB a layer)")
+
+    @field_validator("start_time_utc")
+    @classmethod
+    def _iso(cls, v: str) -> str:
+        from armstone.io.run_clock import run_start_ns
+
+        run_start_ns(v)
+        return v
 
 
 class SimulateConfig(StageConfig):
@@ -249,8 +265,10 @@ def _layer_reference(task, smooth, regions, L: int):
                           base.t_s, base.xyyaw, reg_t, reg_lo, reg_hi)
 
 
-def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress):
-    """Build the plant, localisation and controller of one layer and run it."""
+def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress, live=None,
+                  start_ns: int = 0):
+    """Build the plant, localisation and controller of one layer and run it (shown in ``live``, a
+    :class:`armstone.sim.live_view.LiveView`, when given)."""
     from armstone.sim.arm_errors import ArmSag
     from armstone.sim.base_drive import BreakawayFriction, WheelSlip
     from armstone.sim.build import DriveParams, JitterParams, ServoParams, build_plant, layer_streams
@@ -272,6 +290,12 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
                      e.jitter.fade_speed_radps),
         rng_drive, rng_jitter,
     )
+    shown = plant
+    if live is not None:
+        from armstone.sim.live_view import LivePlant
+
+        live.begin_layer(ref.layer, start_ns, 1.0 / cfg.servo.rate_hz, ref.xyz_m, ref.base_xyyaw)
+        shown = LivePlant(plant, live)
     try:
         loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rng_loc)
         latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
@@ -281,7 +305,7 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         on = [name for name, block in e if block.enabled]
         meta = {"mode": settings.base_mode, "localisation": cfg.localisation.kind, "seed": cfg.seed,
                 "region_frame": region_frame, "error_sources": on, "delay_compensation": settings.delay_compensation}
-        return simulate_print_layer(ref, model, plant, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
+        return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
                                     max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
                                     start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
                                     on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
@@ -300,20 +324,23 @@ class _LayerJob:
     region_frame: str
 
 
-def _simulate_layer(job: _LayerJob, on_progress=None):
+def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int = 0):
     """One layer's closed loop, anywhere: ``(trace, None)``, or ``(partial trace, (t_s, what))``
-    when it diverged (a result: the caller keeps it)."""
+    when it diverged (a result: the caller keeps it). ``live`` and ``start_ns`` serve the live view,
+    which only an in-process run has."""
     from armstone.sim.errors import SimulationDiverged
 
     try:
-        return _simulate_one(job.cfg, job.model, job.ref, job.settings, job.region_frame, on_progress), None
+        return _simulate_one(job.cfg, job.model, job.ref, job.settings, job.region_frame, on_progress, live,
+                             start_ns), None
     except SimulationDiverged as exc:
         if exc.trace is None:
             raise
         return exc.trace, (float(exc.t_s), str(exc.what))
 
 
-def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -> tuple[dict[str, float], dict[str, float]]:
+def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
+                  robot) -> tuple[dict[str, float], dict[str, float]]:
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     import numpy as np
 
@@ -335,7 +362,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
         log_path=unit.path("log.mcap") if lg.mcap else None,
         commands_path=unit.path("commands.csv") if lg.csv else None,
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
-        timings_path=unit.path(SimTrace.TIMINGS_FILE),
+        timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot,
     )
     beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
     volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
@@ -369,9 +396,12 @@ def _loop_delays_ms(ticks: dict, meta: dict) -> tuple[float, float]:
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
+    import contextlib
+
     import numpy as np
 
     from armstone.errors import InputError
+    from armstone.io.run_clock import next_layer_start_ns, run_start_ns
     from armstone.robot.model import RobotModel
     from armstone.sim.bead import DepositedBead
     from armstone.task.print_task import PrintTask
@@ -399,21 +429,40 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                              f"two_sided", key="mpc.region_form")
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
+    # One timeline for the run: each layer starts a tick after the previous one's last sample.
+    start_ns = run_start_ns(cfg.log.start_time_utc)
+    robot = None
+    if cfg.log.mcap and cfg.log.robot:
+        from armstone.sim.log_robot import robot_for_log
+
+        robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
+    live = _live_view(cfg, model, task, robot)
     span = {L: float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers}
     todo = [L for L in layers if not ctx.units[f"layer{L}"].done]
     jobs = [_LayerJob(cfg, model, refs[L], settings, region_frame) for L in todo]
-    with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar:
-        in_process = ctx.workers <= 1 or len(jobs) <= 1
+    with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar, contextlib.ExitStack() as stack:
+        if live is not None:
+            stack.callback(live.close)
+        # The live view shows one layer after another on the run's timeline: it runs in this process.
+        in_process = ctx.workers <= 1 or len(jobs) <= 1 or live is not None
+
+        def one_by_one():
+            # In this process, one layer after another: the bar follows each simulated second, and each
+            # layer starts (for the live view) where the one before ended.
+            for job in jobs:
+                yield _simulate_layer(job, bar.advance, live, start_ns)
+
         if in_process:
-            # In this process, one layer after another: the bar follows each simulated second.
-            results = map(functools.partial(_simulate_layer, on_progress=bar.advance), jobs)
+            results = one_by_one()
         else:
             # Each layer's simulation takes nothing from the others (its own plant, controller and
             # random streams; earlier beads only enter its files and metrics): they run at once.
             results = ctx.map(_simulate_layer, jobs)
-        for L in layers:
+        for i, L in enumerate(layers):
+            bar.describe(f"simulated, layer {i + 1}/{len(layers)} (layer{L})")
             earlier = [beads.get(j) or _planned_bead(task.layers[j]) for j in range(L)]
             unit = ctx.units[f"layer{L}"]
+            reused = unit.done
             if not unit.done:
                 trace, diverged = next(results)  # in layer order: files and commits follow it
                 if diverged is not None:
@@ -423,14 +472,39 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                     bar.advance(span[L])
                 elif diverged is not None:
                     bar.advance(max(span[L] - diverged[0], 0.0))
-                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier)
+                if live is not None:
+                    live.end_layer(str(trace.meta.get("status", "complete")))
+                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(span[L])
             beads[L] = DepositedBead.load(unit.path(DepositedBead.FILE))
+            t_bead = beads[L].t_s
+            start_ns = next_layer_start_ns(start_ns, float(t_bead[-1] - t_bead[0]) if len(t_bead) else 0.0,
+                                           1.0 / cfg.servo.rate_hz)
             metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
             ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
+            m = unit.metrics
+            ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
+                         " (reused from a checkpoint)" if reused else "", m.get("ee_mean_mm", float("nan")),
+                         m.get("ee_max_mm", float("nan")), ", diverged" if m.get("diverged") else "")
     return metrics
+
+
+def _live_view(cfg: SimulateConfig, model, task, robot):
+    """A :class:`armstone.sim.live_view.LiveView` when a live server runs (``--live``), else None."""
+    from armstone.io.foxglove_live import live_context
+
+    context = live_context()
+    if context is None:
+        return None
+    from armstone.sim.live_view import LiveView
+
+    if robot is None:
+        from armstone.sim.log_robot import robot_for_log
+
+        robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
+    return LiveView(context, robot, bead_width_m=task.bead_width_m, base_size_m=model.base_size_m)
 
 
 def _planned_bead(layer):
@@ -442,7 +516,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="5",
+    version="6",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19)
     config=SimulateConfig,
     run=run,
     inputs={

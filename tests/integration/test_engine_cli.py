@@ -112,3 +112,57 @@ stages:
     require:
       REQ
 """
+
+
+def _fake_run(runs: Path, name: str, metrics: dict) -> Path:
+    d = runs / "p" / name
+    d.mkdir(parents=True)
+    (d / "status.json").write_text(json.dumps({"state": "done"}))
+    (d / "metrics.json").write_text(json.dumps(metrics))
+    return d
+
+
+def test_metrics_diff_never_truncates_and_filters(tmp_path: Path, inproc) -> None:
+    long = "layer0.base_deviation_from_the_reference_in_the_region_frame_p95_m"
+    a = _fake_run(tmp_path / "runs", "a", {"evaluate": {long: 0.1, "layer0.ee_mean_mm": 1.0, "same": 2.0},
+                                           "simulate": {"layer0.ee_mean_mm": 1.5}})
+    b = _fake_run(tmp_path / "runs", "b", {"evaluate": {long: 0.2, "layer0.ee_mean_mm": 1.0, "same": 2.0},
+                                           "simulate": {"layer0.ee_mean_mm": 1.25}})
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b)], tmp_path)  # stdout is not a terminal here
+    assert code == 0 and f"evaluate.{long}" in out and "…" not in out
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--changed"], tmp_path)
+    assert f"evaluate.{long}" in out and "simulate.layer0.ee_mean_mm" in out
+    assert "evaluate.same" not in out and "evaluate.layer0.ee_mean_mm" not in out
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--only", "*ee_mean*", "--json"], tmp_path)
+    assert set(json.loads(out)) == {"evaluate.layer0.ee_mean_mm", "simulate.layer0.ee_mean_mm"}
+    code, out, _ = inproc(["metrics", "diff", str(a), str(b), "--only", "simulate.*", "--only", "*same",
+                           "--changed", "--json"], tmp_path)
+    assert set(json.loads(out)) == {"simulate.layer0.ee_mean_mm"}
+
+
+def test_init_copies_a_starter_project_that_resolves(tmp_path: Path, inproc) -> None:
+    code, out, _ = inproc(["init", "proj"], tmp_path)
+    assert code == 0 and "wrote" in out
+    proj = tmp_path / "proj"
+    assert (proj / "pipelines" / "smoke.yaml").is_file() and (proj / "tasks" / "smoke.yaml").is_file()
+    code, _, err = inproc(["init", "proj"], tmp_path)
+    assert code == 2 and "--force" in err  # nothing is overwritten unasked
+    code, out, _ = inproc(["pipeline", "show", "smoke"], proj)
+    assert code == 0 and f"file: {proj / 'pipelines' / 'smoke.yaml'}" in out
+
+
+def test_a_pipeline_alone_in_a_folder_finds_armstones_configs(tmp_path: Path, inproc) -> None:
+    root = Path(__file__).resolve().parents[2]
+    (tmp_path / "mine.yaml").write_text((root / "pipelines" / "smoke.yaml").read_text())
+    code, out, err = inproc(["pipeline", "show", "mine.yaml"], tmp_path)
+    assert code == 0, err
+    assert "simulate:" in out
+
+
+def test_live_is_announced_on_loopback_and_stopped(tmp_path: Path, inproc) -> None:
+    from armstone.io.foxglove_live import live_context
+
+    proj = make_project(tmp_path)
+    code, out, _ = inproc(["pipeline", "run", "demo", "--live", "--live-port", "0"], proj)
+    assert code == 0 and "live view: ws://127.0.0.1:" in out
+    assert live_context() is None  # the server stops with the run
