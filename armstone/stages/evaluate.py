@@ -169,11 +169,36 @@ def _planned_path(smooth_art, layer: int):
     return BaseReference.load_layer(smooth_art.checked_dir(), layer).nodes[:, :2]
 
 
+def _params(cfg: EvaluateConfig, frame: str, bead_width_m: float):
+    from armstone.evaluate import EvaluationParams
+
+    return EvaluationParams(
+        icp_init=cfg.icp.init, icp_max_correspondence_m=cfg.icp.max_correspondence_m,
+        icp_max_iterations=cfg.icp.max_iterations, icp_relative_fitness=cfg.icp.relative_fitness,
+        icp_relative_rmse=cfg.icp.relative_rmse, icp_target_spacing_m=cfg.icp.target_spacing_m,
+        base_path_spacing_m=cfg.base_path_spacing_m,
+        min_step_m=cfg.min_step_m, base_min_speed_mps=cfg.base_min_speed_mps,
+        base_turn_quantile=cfg.base_turn_quantile, region_frame=frame, bead_width_m=bead_width_m,
+        spacing_min_ds_m=cfg.spacing.min_ds_m, spacing_search_radius_m=cfg.spacing.search_radius_m,
+        spacing_nominal_tolerance=cfg.spacing.nominal_tolerance, spacing_window=cfg.spacing.window,
+    )
+
+
+def _wall_clock(result) -> dict[str, Any]:
+    """The wall-clock metrics, moved out of the result's layers and summary (they go to timings.json)."""
+    from armstone.evaluate.layer import WALL_CLOCK_METRICS
+
+    layers = {str(L): {k: ev.metrics.pop(k) for k in WALL_CLOCK_METRICS if k in ev.metrics}
+              for L, ev in result.layers.items()}
+    summary = {k: result.summary.pop(k) for k in WALL_CLOCK_METRICS if k in result.summary}
+    return {"layers": layers, "summary": summary}
+
+
 def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     import numpy as np
 
     from armstone.errors import InputError
-    from armstone.evaluate import EvaluationParams, ExecutedLayer, ReferencePath, evaluate_run
+    from armstone.evaluate import ExecutedLayer, ReferencePath, evaluate_run
     from armstone.evaluate.files import EvaluationDoc, LayerEvaluationFiles
     from armstone.evaluate.layer import WALL_CLOCK_METRICS
     from armstone.sim.trace import SimTrace
@@ -197,16 +222,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     first = trace(wanted[0])
     labels = run_labels(sim_art.config, first.meta)
     frame = labels["region_frame"] if cfg.region_frame == "auto" else cfg.region_frame
-    params = EvaluationParams(
-        icp_init=cfg.icp.init, icp_max_correspondence_m=cfg.icp.max_correspondence_m,
-        icp_max_iterations=cfg.icp.max_iterations, icp_relative_fitness=cfg.icp.relative_fitness,
-        icp_relative_rmse=cfg.icp.relative_rmse, icp_target_spacing_m=cfg.icp.target_spacing_m,
-        base_path_spacing_m=cfg.base_path_spacing_m,
-        min_step_m=cfg.min_step_m, base_min_speed_mps=cfg.base_min_speed_mps,
-        base_turn_quantile=cfg.base_turn_quantile, region_frame=frame, bead_width_m=task.bead_width_m,
-        spacing_min_ds_m=cfg.spacing.min_ds_m, spacing_search_radius_m=cfg.spacing.search_radius_m,
-        spacing_nominal_tolerance=cfg.spacing.nominal_tolerance, spacing_window=cfg.spacing.window,
-    )
+    params = _params(cfg, frame, task.bead_width_m)
     statuses: dict[int, dict[str, Any]] = {}
     extra: dict[int, dict[str, Any]] = {}
     solve_times: dict[int, np.ndarray] = {}
@@ -252,11 +268,8 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
                      ev.metrics.get("ee_mean_mm", float("nan")), ev.metrics.get("icp_mm", float("nan")))
     result.summary["complete"] = float(all(ev.metrics["complete"] == 1.0 for ev in result.layers.values()))
     flat = result.flat_metrics()
-    walls = {k: flat.pop(k) for k in list(flat) if k.rsplit(".", 1)[-1] in WALL_CLOCK_METRICS}
-    ctx.timings.update(walls)
-    layer_walls = {L: {k: ev.metrics.pop(k) for k in WALL_CLOCK_METRICS if k in ev.metrics}
-                   for L, ev in result.layers.items()}
-    summary_walls = {k: result.summary.pop(k) for k in WALL_CLOCK_METRICS if k in result.summary}
+    ctx.timings.update({k: flat.pop(k) for k in list(flat) if k.rsplit(".", 1)[-1] in WALL_CLOCK_METRICS})
+    walls = _wall_clock(result)  # out of the layers' metrics and the summary before they are written
     EvaluationDoc({
         "labels": labels,
         "region_frame": frame,
@@ -269,7 +282,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
                    for L, ev in result.layers.items()},
         "registration": {str(L): reg.metrics() for L, reg in result.registration.items()},
         "summary": result.summary,
-    }, {"layers": {str(L): m for L, m in layer_walls.items()}, "summary": summary_walls}).save(ctx.out.dir)
+    }, walls).save(ctx.out.dir)
     return flat
 
 

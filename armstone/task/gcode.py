@@ -211,12 +211,12 @@ def parse_gcode(
     # with layer markers, moves before the first one (start G-code, purge lines) are not the print
     markers = _MARKER.search(text) is not None
     dropped = 0
-    moves = retractions = arcs = off_radius = 0
+    moves = retractions = arcs = 0
+    radii = _ArcRadii(checks.arc_radius_tolerance_m)
     first_z: float | None = None  # height of the first extrusion inside a layer
     last_ext_line = 0
     end_block = False
     n_markers = 0
-    worst_radius = (0.0, 0)  # disagreement, line
 
     def close_layer() -> None:
         nonlocal cur, dropped
@@ -305,64 +305,14 @@ def parse_gcode(
             continue
         if cmd in _MOTION:
             st.motion = cmd
-            target = list(st.pos)
-            for k, ax in enumerate(_AXES):
-                if ax in w:
-                    v = w[ax] * st.scale
-                    target[k] = st.pos[k] + v if st.rel_axes else v + st.offset[k]
-                    if abs(target[k]) > MAX_COORD_M:
-                        raise InputError(
-                            f"{ax} reaches {target[k]:.4g} m, beyond any print (|{ax}| <= {MAX_COORD_M:g} m); "
-                            "fix the line (a typo, or a corrupted file?)",
-                            file=file, line=lineno,
-                        )
-            de = 0.0
-            if "E" in w:
-                e = w["E"] * st.scale
-                de = e if st.rel_e else e - st.e
-                st.e = st.e + e if st.rel_e else e
+            target = _target(st, w, file, lineno)
+            de = _extrusion(st, w)
             moved = any(abs(a - b) > 1e-12 for a, b in zip(target, st.pos))
             if de < -1e-12:
                 retractions += 1
-            if target[2] < -checks.z_tolerance_m:
-                raise InputError(
-                    f"this move goes to z = {target[2] * 1e3:.3f} mm, below the floor (z = 0, bed level) by more than "
-                    f"source.z_tolerance_m ({checks.z_tolerance_m * 1e3:g} mm): the nozzle would hit the floor; "
-                    "fix the file (a G91 relative move or a Z offset?)",
-                    file=file, line=lineno,
-                )
-            if first_z is not None and moved and not end_block and target[2] < first_z - checks.z_tolerance_m:
-                raise InputError(
-                    f"this move goes to z = {target[2] * 1e3:.3f} mm, below the first layer (z = {first_z * 1e3:.3f} mm) "
-                    f"by more than source.z_tolerance_m ({checks.z_tolerance_m * 1e3:g} mm): the nozzle would run "
-                    "into the print; fix the file",
-                    file=file, line=lineno,
-                )
+            _check_height(target[2], first_z if moved and not end_block else None, checks, file, lineno)
             if cmd in ("G2", "G3"):
-                start, end = np.asarray(st.pos), np.asarray(target)
-                if "R" in w:
-                    centre = _centre_from_radius(start, end, w["R"] * st.scale, cmd == "G2", file, lineno)
-                elif "I" in w or "J" in w:
-                    centre = start[:2] + np.array([w.get("I", 0.0), w.get("J", 0.0)]) * st.scale
-                else:
-                    raise InputError(f"{cmd} needs I/J or R: {code.strip()!r}", file=file, line=lineno)
-                r0 = float(np.hypot(*(start[:2] - centre)))
-                r1 = float(np.hypot(*(end[:2] - centre)))
-                if max(r0, r1) > MAX_COORD_M:
-                    raise InputError(f"arc radius {max(r0, r1):.4g} m is beyond any print; fix the line",
-                                     file=file, line=lineno)
-                if r0 < 1e-9:
-                    raise InputError(f"{cmd} starts at its own centre (I and J are 0): no arc; fix the line",
-                                     file=file, line=lineno)
-                if abs(r1 - r0) > checks.arc_radius_tolerance_m:
-                    off_radius += 1
-                    if abs(r1 - r0) > worst_radius[0]:
-                        worst_radius = (abs(r1 - r0), lineno)
-                    if off_radius == 1:
-                        warnings.append((lineno, f"arc radii disagree: {r0 * 1e3:.3f} mm at the start, {r1 * 1e3:.3f} mm "
-                                                 f"at the end (more than source.arc_radius_tolerance_m, "
-                                                 f"{checks.arc_radius_tolerance_m * 1e3:g} mm); drawn as a spiral between them"))
-                pts = [tuple(p) for p in _arc_points(start, end, centre, cmd == "G2", arc_tol).tolist()]
+                pts = _arc_move(st, target, cmd, w, code, arc_tol, radii, file, lineno)
                 arcs += 1
                 moved = True
             else:
@@ -389,35 +339,7 @@ def parse_gcode(
                     cur["feat"].extend([feature] * len(pts))
                     cur["lines"].extend([lineno] * len(pts))
             st.pos = target
-        elif cmd == "G90":
-            st.rel_axes, st.rel_e = False, False
-        elif cmd == "G91":
-            st.rel_axes, st.rel_e = True, True
-        elif cmd == "M82":
-            st.rel_e = False
-        elif cmd == "M83":
-            st.rel_e = True
-        elif cmd == "G20":
-            st.scale = 25.4e-3
-        elif cmd == "G21":
-            st.scale = 1e-3
-        elif cmd == "G92":
-            named = [ax for ax in _AXES if ax in w]
-            for k, ax in enumerate(_AXES):
-                if ax in w:
-                    st.offset[k] = st.pos[k] - w[ax] * st.scale
-            if "E" in w:
-                st.e = w["E"] * st.scale
-            if not named and "E" not in w:
-                st.offset[:] = st.pos
-                st.e = 0.0
-        elif cmd == "G28":
-            axes = [k for k, ax in enumerate(_AXES) if ax in w] or [0, 1, 2]
-            for k in axes:
-                st.pos[k] = 0.0
-                st.offset[k] = 0.0
-            skipped[cmd] += 1
-        else:
+        elif not _set_mode(st, cmd, w):
             skipped[cmd] += 1
     close_layer()
     if not layers:
@@ -425,9 +347,8 @@ def parse_gcode(
             "no move extrudes (no G0-G3 move with a positive E); give a G-code file that prints something",
             file=file,
         )
-    if off_radius > 1:
-        warnings.append((worst_radius[1], f"{off_radius} arcs in all have radii that disagree, by up to "
-                                          f"{worst_radius[0] * 1e3:.3f} mm (this line)"))
+    warnings[:0] = radii.first
+    warnings += radii.summary()
     head = "\n".join(lines[:40])
     program = GcodeProgram(
         layers=layers,
@@ -439,13 +360,143 @@ def parse_gcode(
         arcs=arcs,
         dropped_layers=dropped,
         warnings=warnings,
-        arcs_off_radius=off_radius,
+        arcs_off_radius=radii.count,
         file=file,
     )
     if fragment is not None and end_block:
         raise fragment  # a bad last line after a whole print: the line itself is wrong
     _check_whole(program, text, text.splitlines(), n_markers, end_block, checks)
     return program
+
+
+def _target(st: _State, w: dict[str, float], file: str, lineno: int) -> list[float]:
+    """The physical position a move's X, Y, Z words lead to (absolute or relative, G92 offsets)."""
+    target = list(st.pos)
+    for k, ax in enumerate(_AXES):
+        if ax in w:
+            v = w[ax] * st.scale
+            target[k] = st.pos[k] + v if st.rel_axes else v + st.offset[k]
+            if abs(target[k]) > MAX_COORD_M:
+                raise InputError(
+                    f"{ax} reaches {target[k]:.4g} m, beyond any print (|{ax}| <= {MAX_COORD_M:g} m); "
+                    "fix the line (a typo, or a corrupted file?)",
+                    file=file, line=lineno,
+                )
+    return target
+
+
+def _extrusion(st: _State, w: dict[str, float]) -> float:
+    """The filament a move's E word pushes (negative: a retraction), metres; updates ``st.e``."""
+    if "E" not in w:
+        return 0.0
+    e = w["E"] * st.scale
+    de = e if st.rel_e else e - st.e
+    st.e = st.e + e if st.rel_e else e
+    return de
+
+
+def _check_height(z: float, first_z: float | None, checks: GcodeChecks, file: str, lineno: int) -> None:
+    """Refuse a move below the floor, or below the first layer (``first_z``, None: not checked)."""
+    if z < -checks.z_tolerance_m:
+        raise InputError(
+            f"this move goes to z = {z * 1e3:.3f} mm, below the floor (z = 0, bed level) by more than "
+            f"source.z_tolerance_m ({checks.z_tolerance_m * 1e3:g} mm): the nozzle would hit the floor; "
+            "fix the file (a G91 relative move or a Z offset?)",
+            file=file, line=lineno,
+        )
+    if first_z is not None and z < first_z - checks.z_tolerance_m:
+        raise InputError(
+            f"this move goes to z = {z * 1e3:.3f} mm, below the first layer (z = {first_z * 1e3:.3f} mm) "
+            f"by more than source.z_tolerance_m ({checks.z_tolerance_m * 1e3:g} mm): the nozzle would run "
+            "into the print; fix the file",
+            file=file, line=lineno,
+        )
+
+
+class _ArcRadii:
+    """Arcs whose start and end radii disagree by more than the tolerance: the first is warned
+    about at its line, the count and the worst at the end."""
+
+    def __init__(self, tolerance_m: float) -> None:
+        self.tolerance_m = tolerance_m
+        self.count = 0
+        self.worst = (0.0, 0)  # disagreement, line
+        self.first: list[tuple[int, str]] = []
+
+    def note(self, r0: float, r1: float, lineno: int) -> None:
+        if abs(r1 - r0) <= self.tolerance_m:
+            return
+        self.count += 1
+        if abs(r1 - r0) > self.worst[0]:
+            self.worst = (abs(r1 - r0), lineno)
+        if self.count == 1:
+            self.first.append((lineno, f"arc radii disagree: {r0 * 1e3:.3f} mm at the start, {r1 * 1e3:.3f} mm "
+                                       f"at the end (more than source.arc_radius_tolerance_m, "
+                                       f"{self.tolerance_m * 1e3:g} mm); drawn as a spiral between them"))
+
+    def summary(self) -> list[tuple[int, str]]:
+        if self.count <= 1:
+            return []
+        return [(self.worst[1], f"{self.count} arcs in all have radii that disagree, by up to "
+                                f"{self.worst[0] * 1e3:.3f} mm (this line)")]
+
+
+def _arc_move(st: _State, target: list[float], cmd: str, w: dict[str, float], code: str, arc_tol: float,
+              radii: _ArcRadii, file: str, lineno: int) -> list[tuple[float, float, float]]:
+    """The points of a G2/G3 arc from ``st.pos`` to ``target`` (I/J centre offsets or R radius)."""
+    start, end = np.asarray(st.pos), np.asarray(target)
+    if "R" in w:
+        centre = _centre_from_radius(start, end, w["R"] * st.scale, cmd == "G2", file, lineno)
+    elif "I" in w or "J" in w:
+        centre = start[:2] + np.array([w.get("I", 0.0), w.get("J", 0.0)]) * st.scale
+    else:
+        raise InputError(f"{cmd} needs I/J or R: {code.strip()!r}", file=file, line=lineno)
+    r0 = float(np.hypot(*(start[:2] - centre)))
+    r1 = float(np.hypot(*(end[:2] - centre)))
+    if max(r0, r1) > MAX_COORD_M:
+        raise InputError(f"arc radius {max(r0, r1):.4g} m is beyond any print; fix the line",
+                         file=file, line=lineno)
+    if r0 < 1e-9:
+        raise InputError(f"{cmd} starts at its own centre (I and J are 0): no arc; fix the line",
+                         file=file, line=lineno)
+    radii.note(r0, r1, lineno)
+    return [tuple(p) for p in _arc_points(start, end, centre, cmd == "G2", arc_tol).tolist()]
+
+
+def _set_mode(st: _State, cmd: str, w: dict[str, float]) -> bool:
+    """Apply a command that changes the parser's state, not the path (G90/G91, M82/M83, G20/G21, G92,
+    G28); False for any other command (skipped). G28 counts as skipped too: it returns False."""
+    if cmd == "G90":
+        st.rel_axes, st.rel_e = False, False
+    elif cmd == "G91":
+        st.rel_axes, st.rel_e = True, True
+    elif cmd == "M82":
+        st.rel_e = False
+    elif cmd == "M83":
+        st.rel_e = True
+    elif cmd == "G20":
+        st.scale = 25.4e-3
+    elif cmd == "G21":
+        st.scale = 1e-3
+    elif cmd == "G92":
+        named = [ax for ax in _AXES if ax in w]
+        for k, ax in enumerate(_AXES):
+            if ax in w:
+                st.offset[k] = st.pos[k] - w[ax] * st.scale
+        if "E" in w:
+            st.e = w["E"] * st.scale
+        if not named and "E" not in w:
+            st.offset[:] = st.pos
+            st.e = 0.0
+    elif cmd == "G28":
+        axes = [k for k, ax in enumerate(_AXES) if ax in w] or [0, 1, 2]
+        for k in axes:
+            st.pos[k] = 0.0
+            st.offset[k] = 0.0
+        return False  # homing is counted with the skipped commands, as before
+    else:
+        return False
+    return True
 
 
 def _unreadable_fragment(text: str, lines: list[str], file: str) -> InputError | None:
