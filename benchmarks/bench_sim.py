@@ -144,7 +144,7 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     try:
         trace = simulate_print_layer(ref, model, plant, loc, ctl, mpc_rate_hz=cfg.mpc_rate_hz,
                                      max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start,
-                                     meta={"mode": settings.base_mode}, latency=latency,
+                                     meta={"mode": settings.mode}, latency=latency,
                                      compute_from_solve_time=measured)
     finally:
         plant.close()

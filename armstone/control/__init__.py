@@ -45,8 +45,8 @@ t_regions_s=None, regions_r=None, region_frame="world", regions_r_minus=None, re
 ``MPCSettings``, ``RobotLimits`` (``RobotLimits.from_model(robot_model)``)
     ``MPCSettings.interval_lengths() -> (N,)``: the horizon's grid (first interval 1/30 s, the
     others growing geometrically to fill 4 s, by default).
-    Plain dataclasses; the pipeline's ``mpc:`` block (``armstone.stages.mpc_config.MPCConfig``)
-    builds the settings with ``to_settings()``.
+    Plain dataclasses; ``MPCSettings`` defines each tunable once (default, unit, bounds, source), and
+    the pipeline's ``mpc:`` block (``armstone.stages.mpc_config.MPCConfig``) is derived from it.
 ``ControlDiverged(t_s, what, detail)``
     ``what`` in ``{"state", "solve", "tracking"}``; an :class:`armstone.errors.ArmstoneError`.
 

@@ -113,9 +113,9 @@ class WholeBodyCost:
         self.s = settings
         n = limits.n_joints
         self.nx = 3 + n
-        self.w_res = np.array([settings.w_ee_position] * 3 + [settings.w_ee_roll_pitch] * 2 + [settings.w_ee_yaw])
+        self.w_res = np.array([settings.ee_position_weight] * 3 + [settings.ee_roll_pitch_weight] * 2 + [settings.ee_yaw_weight])
         self.w_base = np.asarray(settings.w_base, dtype=np.float64)
-        self.r_diag = np.concatenate([np.full(3, settings.r_base), np.full(n, settings.r_arm)])
+        self.r_diag = np.concatenate([np.full(3, settings.base_input_weight), np.full(n, settings.arm_velocity_weight)])
         self._zv_off = np.concatenate([limits.qd_max, limits.qd_max])
         sig = settings.region_sigma
         self._two_sided_dz = np.array([-sig] * 3 + [sig] * 3)
@@ -128,9 +128,9 @@ class WholeBodyCost:
 
     def _check_ref(self, ref: ReferenceSample) -> None:
         if self.s.uses_base_quadratic and ref.base_xyyaw is None:
-            raise ValueError(f"base_mode {self.s.base_mode!r} needs a base reference (t_base_s, base_xyyaw)")
+            raise ValueError(f"mode {self.s.mode!r} needs a base reference (t_base_s, base_xyyaw)")
         if self.s.uses_base_regions and (ref.base_xyyaw is None or ref.regions_r_minus is None):
-            raise ValueError(f"base_mode {self.s.base_mode!r} needs a base reference and feasible regions")
+            raise ValueError(f"mode {self.s.mode!r} needs a base reference and feasible regions")
         if self.s.uses_base_regions and self.s.region_form == "abs" and not ref.regions_symmetric:
             raise ValueError(
                 "region_form 'abs' (Eq. 8's sigma (r - |e|)) needs symmetric regions, but the reference's "

@@ -1,16 +1,18 @@
-"""Plain settings of the whole-body MPC and the robot limits it respects.
+"""Settings of the whole-body MPC and the robot limits it respects.
 
-:class:`MPCSettings` is what the controller reads; the pipeline's pydantic model of the ``mpc:``
-block (``armstone.stages.mpc_config``) documents every field, its unit and where its default comes
-from, and builds one with ``to_settings()``. The defaults here are the same paper values.
+:class:`MPCSettings` is what the controller reads and the one definition of each tunable (default,
+unit, bounds, provenance); the pipeline's ``mpc:`` block (``armstone.stages.mpc_config``) is derived
+from it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
+
+from armstone.settings import check_settings, setting
 
 BaseMode = Literal["quadratic", "barrier", "hybrid"]
 SolverName = Literal["banded", "riccati", "qp"]
@@ -20,121 +22,138 @@ RegionForm = Literal["two_sided", "abs"]
 DelayCompensation = Literal["none", "predict"]
 
 
+#: Q_b of each mode when ``base_weights`` is left out (paper Sec. VI-A).
+DEFAULT_BASE_WEIGHT = {"quadratic": 20.0, "barrier": 0.0, "hybrid": 2.0}
+
+
 @dataclass(frozen=True)
 class MPCSettings:
-    """Every tunable of the controller (SI units; see ``armstone.stages.mpc_config`` for docs).
+    """Whole-body MPC (paper Sec. III-B, IV-B, V).
 
-    Attributes
-    ----------
-    horizon_s : float
-        Prediction horizon T, s (paper Sec. III-B: 4 s).
-    n_intervals : int
-        Shooting intervals over the horizon.
-    dt_first_s : float or None
-        Length of the first interval, s; the others grow geometrically so that all of them fill
-        the horizon (fine where the policy is applied, coarse where only foresight matters).
-        ``None``: uniform, ``horizon_s / n_intervals``.
-    w_ee_position, w_ee_roll_pitch, w_ee_yaw : float
-        Diagonal of Q_ee on the position error (m) and the quaternion error's components about
-        the nozzle's x, y and z (its axis) axes (paper Sec. V: 250, 100, 0).
-    r_base, r_arm : float
-        Diagonal of R on each base input (v_x, v_y, omega) and each arm joint velocity
-        (paper Sec. V: 10 and 0.1).
-    barrier_mu, barrier_delta : float
-        Relaxed log barrier of Eq. 4 (paper Sec. III-B: 5e-3, 1e-4).
-    base_mode : {"quadratic", "barrier", "hybrid"}
-        How the base reference enters the cost (paper Sec. IV-B).
-    w_base : tuple of 3 float
-        Diagonal of Q_b on the base error (x m, y m, yaw rad); used in ``quadratic`` and
-        ``hybrid`` modes (paper Sec. VI-A: 20 and 2).
-    region_sigma : float
-        sigma of Eq. 8, 1/m (and 1/rad for yaw) (paper Sec. IV-B: 25).
-    region_form : {"two_sided", "abs"}
-        The region ``-r_minus <= e <= r_plus`` as two smooth margins ``sigma (r_plus - e)`` and
-        ``sigma (r_minus + e)`` per axis, or Eq. 8's single ``sigma (r - |e|)``, defined for
-        symmetric regions only (an asymmetric reference raises ``ValueError``; see
-        :mod:`armstone.control.costs`).
-    solver : {"banded", "riccati", "qp"}
-        Which solver takes the Gauss-Newton step (they solve the same subproblem).
-    qp_backend : str
-        qpsolvers backend for ``solver="qp"``.
-    kernels : {"numba", "numpy"}
-        Kinematics, rollout, linearisation and the banded solver's assembly and gains in compiled
-        kernels (:mod:`armstone.control.kernels`), or in numpy (the reference).
-    update_iterations : int
-        Gauss-Newton iterations per update (1 = real-time iteration).
-    reset_iterations : int
-        Iterations on :meth:`WholeBodyMPC.reset`, from a standing start.
-    line_search : bool
-        Backtrack on the true cost when a full step does not decrease it.
-    line_search_min_step : float
-        Smallest step length tried before the full-step fallback is taken.
-    armijo_c : float
-        Sufficient-decrease constant of the Armijo test.
-    step_tolerance : float
-        Stop iterating when the largest input change is below this, in input units.
-    max_ee_error_m : float
-        Raise :class:`~armstone.control.errors.ControlDiverged` when the optimised plan does not
-        bring the end-effector position error below this anywhere within ``tracking_window_s``.
-    tracking_window_s : float
-        Part of the horizon, from its start, over which ``max_ee_error_m`` is checked, s.
-    max_cost : float
-        Raise when the optimised cost exceeds this (a diverging solve).
-    delay_compensation : {"none", "predict"}
-        How the runtime treats the loop's delays: ``predict`` solves from the state predicted
-        where the next command acts and evaluates the policy time-shifted by the actuation delay
-        (:mod:`armstone.control.delay`); ``none`` acts on what it reads as if nothing were late.
+    Every field is a :func:`armstone.settings.setting`: its default, unit, bounds and where the
+    number comes from are written here once; the pipeline's ``mpc:`` block
+    (``armstone.stages.mpc_config.MPCConfig``) is derived from it.
     """
 
-    horizon_s: float = 4.0
-    n_intervals: int = 30
-    dt_first_s: float | None = 1.0 / 30.0
-    w_ee_position: float = 250.0
-    w_ee_roll_pitch: float = 100.0
-    w_ee_yaw: float = 0.0
-    r_base: float = 10.0
-    r_arm: float = 0.1
-    barrier_mu: float = 5e-3
-    barrier_delta: float = 1e-4
-    base_mode: BaseMode = "hybrid"
-    w_base: tuple[float, float, float] = (2.0, 2.0, 2.0)
-    region_sigma: float = 25.0
-    region_form: RegionForm = "two_sided"
-    solver: SolverName = "banded"
-    qp_backend: str = "clarabel"
-    kernels: KernelsName = "numba"
-    update_iterations: int = 1
-    reset_iterations: int = 30
-    line_search: bool = False
-    line_search_min_step: float = 0.125
-    armijo_c: float = 1e-4
-    step_tolerance: float = 1e-6
-    max_ee_error_m: float = 0.1
-    tracking_window_s: float = 1.0
-    max_cost: float = 1e8
-    delay_compensation: DelayCompensation = "predict"
+    mode: BaseMode = setting(
+        "hybrid",
+        doc="how the base reference enters the cost: quadratic C_b (Eq. 6), barrier B_b (Eq. 8) "
+        "or hybrid (both) (paper Sec. IV-B; hybrid is the mode the paper printed with, Sec. VI-A)",
+    )
+    horizon_s: float = setting(4.0, unit="s", gt=0, doc="prediction horizon T, s (paper Sec. III-B)")
+    n_intervals: int = setting(
+        30,
+        ge=2,
+        doc="shooting intervals over the horizon (chosen here by benchmarks/bench_mpc.py: 30 "
+        "geometrically growing intervals track as well as 120 uniform ones at a quarter of the cost)",
+    )
+    dt_first_s: float | None = setting(
+        1.0 / 30.0,
+        unit="s",
+        gt=0,
+        doc="length of the first interval, s; the rest grow geometrically to fill the horizon; "
+        "null = uniform (chosen here: the MPC update period, 1/30 s, since the policy is applied "
+        "over about that long before the next update replaces it)",
+    )
+    ee_position_weight: float = setting(250.0, ge=0, doc="Q_ee on the nozzle position error, 1/m^2 (paper Sec. V)")
+    ee_roll_pitch_weight: float = setting(
+        100.0, ge=0, doc="Q_ee on the quaternion error about the nozzle's x and y axes (paper Sec. V)"
+    )
+    ee_yaw_weight: float = setting(0.0, ge=0, doc="Q_ee on the rotation about the nozzle axis (paper Sec. V: 0, free)")
+    base_input_weight: float = setting(10.0, gt=0, doc="R on each of v_x, v_y (s^2/m^2) and omega (s^2/rad^2) (paper Sec. V)")
+    arm_velocity_weight: float = setting(0.1, gt=0, doc="R on each joint velocity, s^2/rad^2 (paper Sec. V)")
+    barrier_mu: float = setting(5e-3, gt=0, doc="mu of the relaxed log barrier, Eq. 4 (paper Sec. III-B)")
+    barrier_delta: float = setting(1e-4, gt=0, doc="delta of the relaxed log barrier, Eq. 4 (paper Sec. III-B)")
+    base_weights: tuple[float, float, float] | None = setting(
+        None,
+        ge=0,
+        doc="Q_b on the base error (x 1/m^2, y 1/m^2, yaw 1/rad^2); null = the paper's value for "
+        "the mode: 20 in quadratic, 2 in hybrid (Sec. VI-A); unused in barrier mode",
+    )
+    region_sigma: float = setting(25.0, gt=0, doc="sigma of Eq. 8, 1/m and 1/rad (paper Sec. IV-B)")
+    region_form: RegionForm = setting(
+        "two_sided",
+        doc="'abs': Eq. 8 as written, one margin sigma (r - |e|) per axis, for symmetric regions only "
+        "(regions.shape: symmetric); 'two_sided': the region -r_minus <= e <= r_plus as two margins "
+        "sigma (r_plus - e) and sigma (r_minus + e), Eq. 8's region when r_minus = r_plus (chosen here: "
+        "|e| has a kink where the base sits in hybrid mode, and Gauss-Newton steps chatter across it)",
+    )
+    region_frame: RegionFrame = setting(
+        "world",
+        doc="frame of the regions' r_x, r_y: world axes as Eq. 7 perturbs them (and as "
+        "armstone.plan.regions computes them), or the reference base pose's own axes",
+    )
+    solver: SolverName = setting(
+        "banded",
+        doc="solver of each Gauss-Newton step: 'banded' (one banded Cholesky, gains from its "
+        "factor), 'riccati' (the SLQ/iLQR recursion, Python loop over nodes), 'qp' (sparse QP through "
+        "qpsolvers); all give the same step (chosen here: banded is the fastest, benchmarks/bench_mpc.py)",
+    )
+    qp_backend: str = setting("clarabel", doc="qpsolvers backend when solver is 'qp' (the issue's default)")
+    kernels: KernelsName = setting(
+        "numba", doc="kinematics, rollout, linearisation and the banded solver's assembly and gains in "
+        "compiled numba kernels, or in numpy (the tested reference; both agree to 1e-9) (chosen here: numba, "
+        "issue 16: an update's numpy call overhead was 82 % of its time, benchmarks/bench_mpc.py)")
+    update_iterations: int = setting(
+        1, ge=1, doc="Gauss-Newton iterations per update (chosen here: 1, real-time iteration from the warm start)"
+    )
+    reset_iterations: int = setting(
+        30, ge=1, doc="iterations of the first update after a reset, from rest (chosen here: converges a "
+        "cold start onto the path)"
+    )
+    line_search: bool = setting(
+        False,
+        doc="backtrack on the true cost in warm-started updates too (cold starts always do) (chosen "
+        "here: off; the full step was accepted in every update of the closed-loop tests and the check costs "
+        "an extra forward kinematics pass per update)",
+    )
+    line_search_min_step: float = setting(0.125, gt=0, le=1, doc="smallest step length tried (chosen here)")
+    armijo_c: float = setting(1e-4, gt=0, lt=1, doc="sufficient-decrease constant (Nocedal and Wright's usual 1e-4)")
+    step_tolerance: float = setting(
+        1e-6, gt=0, doc="stop iterating when the largest input change is below this, m/s or rad/s (chosen here)"
+    )
+    max_ee_error_m: float = setting(
+        0.1,
+        unit="m",
+        gt=0,
+        doc="stop (ControlDiverged 'tracking') when the optimised plan keeps the nozzle farther than "
+        "this from its reference over the whole tracking window, m (chosen here: the 0.1 m bound of the "
+        "paper's SLAM runs, Fig. 9)",
+    )
+    tracking_window_s: float = setting(
+        1.0, unit="s", ge=0, doc="start of the horizon over which max_ee_error_m is checked, s (chosen here)"
+    )
+    max_cost: float = setting(1e8, gt=0, doc="stop (ControlDiverged 'solve') above this optimised cost (chosen here)")
+    delay_compensation: DelayCompensation = setting(
+        "predict",
+        doc="'predict': solve from the state predicted where the next command acts, replaying the "
+        "commands already sent over the simulation's delays (delay: block), and evaluate the policy shifted "
+        "by the actuation delay (Nav2 MPPI's and OCS2 MRT's pattern); 'none': act on the delayed readings "
+        "as if they were current (chosen here: predict; without it the loop diverges at about 60 ms, "
+        "sweeps/latency.yaml)",
+    )
 
     def __post_init__(self) -> None:
-        if self.horizon_s <= 0 or self.n_intervals < 1:
-            raise ValueError("horizon_s must be > 0 and n_intervals >= 1")
-        if self.dt_first_s is not None and not 0 < self.dt_first_s <= self.horizon_s / self.n_intervals:
-            raise ValueError("dt_first_s must be in (0, horizon_s / n_intervals] (the intervals grow from it)")
-        if self.barrier_mu <= 0 or self.barrier_delta <= 0:
-            raise ValueError("barrier_mu and barrier_delta must be > 0")
-        if self.r_base <= 0 or self.r_arm <= 0:
-            raise ValueError("the input weights r_base and r_arm must be > 0 (R must be positive definite)")
-        if self.base_mode not in ("quadratic", "barrier", "hybrid"):
-            raise ValueError(f"unknown base_mode {self.base_mode!r}")
-        if self.region_form not in ("two_sided", "abs"):
-            raise ValueError(f"unknown region_form {self.region_form!r}")
-        if self.solver not in ("banded", "riccati", "qp"):
-            raise ValueError(f"unknown solver {self.solver!r}")
-        if self.kernels not in ("numba", "numpy"):
-            raise ValueError(f"unknown kernels {self.kernels!r}")
-        if self.delay_compensation not in ("none", "predict"):
-            raise ValueError(f"unknown delay_compensation {self.delay_compensation!r}")
-        if len(self.w_base) != 3:
-            raise ValueError("w_base has three entries (x, y, yaw)")
+        check_settings(self)
+        if self.dt_first_s is not None and self.dt_first_s * self.n_intervals > self.horizon_s * (1 + 1e-12):
+            raise ValueError(
+                f"dt_first_s = {self.dt_first_s} s times n_intervals = {self.n_intervals} exceeds horizon_s = "
+                f"{self.horizon_s} s: the intervals only grow from the first one"
+            )
+        for name, allowed in (("mode", BaseMode), ("region_form", RegionForm), ("region_frame", RegionFrame),
+                              ("solver", SolverName), ("kernels", KernelsName),
+                              ("delay_compensation", DelayCompensation)):
+            if getattr(self, name) not in get_args(allowed):
+                raise ValueError(f"unknown {name} {getattr(self, name)!r}: one of {', '.join(get_args(allowed))}")
+        if self.base_weights is not None and len(self.base_weights) != 3:
+            raise ValueError("base_weights has three entries (x, y, yaw)")
+
+    @property
+    def w_base(self) -> tuple[float, float, float]:
+        """Q_b's diagonal (x, y, yaw): ``base_weights``, else the mode's paper value (Sec. VI-A)."""
+        if self.base_weights is not None:
+            return tuple(float(w) for w in self.base_weights)
+        return (DEFAULT_BASE_WEIGHT[self.mode],) * 3
 
     def interval_lengths(self) -> np.ndarray:
         """Lengths of the shooting intervals, s, shape (n_intervals,), summing to ``horizon_s``."""
@@ -156,11 +175,11 @@ class MPCSettings:
 
     @property
     def uses_base_quadratic(self) -> bool:
-        return self.base_mode in ("quadratic", "hybrid")
+        return self.mode in ("quadratic", "hybrid")
 
     @property
     def uses_base_regions(self) -> bool:
-        return self.base_mode in ("barrier", "hybrid")
+        return self.mode in ("barrier", "hybrid")
 
 
 @dataclass(frozen=True)

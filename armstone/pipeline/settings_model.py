@@ -9,6 +9,7 @@ fields are the dataclass's, with its units (``"3 cm"`` parses), bounds and docs;
 from __future__ import annotations
 
 import dataclasses
+import types
 import typing
 from typing import Annotated, Any
 
@@ -23,10 +24,12 @@ _UNIT_TYPES = {"m": units.Metres, "s": units.Seconds, "rad": units.Radians, "m/s
 
 
 def config_model(cls: type, name: str, module: str, doc: str | None = None, *, exclude: tuple[str, ...] = (),
-                 extra: dict[str, tuple[Any, Any]] | None = None) -> type[StageConfig]:
+                 extra: dict[str, tuple[Any, Any]] | None = None,
+                 base: type[StageConfig] = StageConfig) -> type[StageConfig]:
     """A :class:`StageConfig` named ``name`` in ``module`` (the stage module, which binds it to that
     name, so it pickles) with one field per :func:`armstone.settings.setting` of ``cls`` (except
-    ``exclude``), then the stage-only fields ``extra`` (``name -> (type, Field(...))``).
+    ``exclude``), then the stage-only fields ``extra`` (``name -> (type, Field(...))``). ``base``, a
+    subclass of :class:`StageConfig` without fields, may add methods and validators across fields.
 
     Raises
     ------
@@ -43,9 +46,13 @@ def config_model(cls: type, name: str, module: str, doc: str | None = None, *, e
         if f.name in exclude:
             continue
         meta = f.metadata
-        tp = _UNIT_TYPES[meta["unit"]] if meta["unit"] is not None else hints[f.name]
+        tp = hints[f.name]
+        optional = _is_optional(tp)
+        if meta["unit"] is not None:
+            tp = _UNIT_TYPES[meta["unit"]] | None if optional else _UNIT_TYPES[meta["unit"]]
         bounds = meta["bounds"]
-        if typing.get_origin(tp) in (tuple, list) and bounds:  # bounds hold for each element
+        inner = _without_none(tp) if optional else tp
+        if typing.get_origin(inner) in (tuple, list) and bounds:  # bounds hold for each element
             tp, bounds = Annotated[tp, AfterValidator(_each_within(meta["bounds"]))], {}
         if f.default is not dataclasses.MISSING:
             default = Field(f.default, description=meta["doc"], **bounds)
@@ -56,9 +63,20 @@ def config_model(cls: type, name: str, module: str, doc: str | None = None, *, e
         if key in fields:
             raise TypeError(f"{name}: {key!r} is a field of {cls.__name__} already")
         fields[key] = spec
-    model = create_model(name, __base__=StageConfig, __module__=module, **fields)
+    if base.model_fields:
+        raise TypeError(f"{name}: the base {base.__name__} may not declare fields")
+    model = create_model(name, __base__=base, __module__=module, **fields)
     model.__doc__ = doc or cls.__doc__
     return model
+
+
+def _is_optional(tp: Any) -> bool:
+    return typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in typing.get_args(tp)
+
+
+def _without_none(tp: Any) -> Any:
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    return args[0] if len(args) == 1 else typing.Union[tuple(args)]
 
 
 def _each_within(bounds: dict[str, float]):

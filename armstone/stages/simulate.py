@@ -303,7 +303,7 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         controller = mpc_controller_for_layer(model, settings, ref, region_frame, latency=latency,
                                               base_rate_hz=cfg.drive.rate_hz, compute_from_solve_time=measured)
         on = [name for name, block in e if block.enabled]
-        meta = {"mode": settings.base_mode, "localisation": cfg.localisation.kind, "seed": cfg.seed,
+        meta = {"mode": settings.mode, "localisation": cfg.localisation.kind, "seed": cfg.seed,
                 "region_frame": region_frame, "error_sources": on, "delay_compensation": settings.delay_compensation}
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
                                     max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
@@ -415,10 +415,10 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
         raise InputError(f"layers must be distinct, increasing 0-based indices below {task.n_layers}; got {layers}",
                          key="layers")
     settings = cfg.mpc.to_settings()
-    region_frame = cfg.mpc.region_frame
+    region_frame = settings.region_frame
     regions = ctx.inputs.get("regions")
     if settings.uses_base_regions and regions is None:
-        raise InputError(f"mpc mode {settings.base_mode!r} needs feasible regions: wire a 'regions' input",
+        raise InputError(f"mpc mode {settings.mode!r} needs feasible regions: wire a 'regions' input",
                          key="mpc")
     refs = {L: _layer_reference(task, ctx.input("smooth"), regions, L) for L in layers}
     if settings.uses_base_regions and settings.region_form == "abs":

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import pytest
 from pydantic import ValidationError
 
+from armstone.control.settings import MPCSettings
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.plan.smoothing import SmoothSettings
 from armstone.plan.tcpp_settings import TcppSettings
@@ -16,6 +17,7 @@ from armstone.plan.transit import TransitSettings
 from armstone.reach.build import MapSettings
 from armstone.settings import check_settings, setting
 from armstone.stages.irm import IrmConfig
+from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
 
@@ -69,6 +71,7 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (TcppSettings, PlannerConfig, set()),
     (TransitSettings, TransitConfig, {"resolution_m", "resolution_rad"}),
     (SmoothSettings, SmoothConfig, set()),
+    (MPCSettings, MPCConfig, set()),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
@@ -78,3 +81,14 @@ def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     defaults = config()
     built = settings_from(cls, defaults, **{k: getattr(cls(), k) for k in excluded})
     assert built == cls()  # the stage's defaults are the domain's
+
+
+def test_the_mpc_needs_two_intervals_in_the_domain_as_at_the_door() -> None:
+    """One interval with a first interval shorter than the horizon has no geometric grid (the
+    bisection on the growth ratio never brackets it): both the domain and the config refuse it."""
+    with pytest.raises(ValueError, match="n_intervals"):
+        MPCSettings(n_intervals=1, dt_first_s=0.5)
+    with pytest.raises(ValidationError, match="n_intervals"):
+        MPCConfig(n_intervals=1)
+    with pytest.raises(ValidationError, match="exceeds horizon_s"):  # the domain's check across fields, at the door
+        MPCConfig(n_intervals=200)

@@ -40,7 +40,7 @@ def settings_for(mode: str, **kw):
     from armstone.control.settings import MPCSettings
 
     w = {"quadratic": 20.0, "barrier": 0.0, "hybrid": 2.0}[mode]
-    return MPCSettings(base_mode=mode, w_base=(w, w, w), **kw)
+    return MPCSettings(mode=mode, base_weights=(w, w, w), **kw)
 
 
 def start_state(robot, reference) -> np.ndarray:

@@ -17,8 +17,8 @@ CONFIGS = Path(__file__).resolve().parents[3] / "configs" / "mpc"
 
 def test_defaults_are_the_papers_and_match_the_plain_settings():
     s = MPCConfig().to_settings()
-    assert (s.horizon_s, s.w_ee_position, s.w_ee_roll_pitch, s.w_ee_yaw) == (4.0, 250.0, 100.0, 0.0)
-    assert (s.r_base, s.r_arm, s.barrier_mu, s.barrier_delta, s.region_sigma) == (10.0, 0.1, 5e-3, 1e-4, 25.0)
+    assert (s.horizon_s, s.ee_position_weight, s.ee_roll_pitch_weight, s.ee_yaw_weight) == (4.0, 250.0, 100.0, 0.0)
+    assert (s.base_input_weight, s.arm_velocity_weight, s.barrier_mu, s.barrier_delta, s.region_sigma) == (10.0, 0.1, 5e-3, 1e-4, 25.0)
     assert s == MPCSettings()  # one set of defaults, not two
 
 
@@ -27,7 +27,7 @@ def test_mode_files_give_the_papers_base_weights(mode, w):
     cfg = yaml.safe_load((CONFIGS / "default.yaml").read_text())
     cfg.update(yaml.safe_load((CONFIGS / f"{mode}.yaml").read_text()))
     s = MPCConfig.model_validate(cfg).to_settings()
-    assert s.base_mode == mode and s.w_base == (w, w, w)
+    assert s.mode == mode and s.w_base == (w, w, w)
     assert MPCConfig(mode=mode).to_settings().w_base == (w, w, w)  # the same without the file
 
 

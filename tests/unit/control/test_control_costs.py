@@ -76,7 +76,7 @@ def test_gradient_matches_finite_differences(robot, kin, limits, mode, form, fra
 def test_hessian_of_barriers_and_base_terms_is_exact(robot, kin, limits, mode, form, frame):
     """With the end-effector weights at 0 every remaining term has its exact Hessian."""
     cost, ref, X, U, dts = _setup(
-        robot, kin, limits, mode, form, frame, w_ee_position=0.0, w_ee_roll_pitch=0.0, w_ee_yaw=0.0
+        robot, kin, limits, mode, form, frame, ee_position_weight=0.0, ee_roll_pitch_weight=0.0, ee_yaw_weight=0.0
     )
     quad, _ = cost.quadratize(X, U, ref, dts)
     h = 1e-5
@@ -104,7 +104,7 @@ def test_end_effector_hessian_is_gauss_newton(robot, kin, limits):
 
     h = 1e-6
     J = np.column_stack([(residual(X[k] + h * e) - residual(X[k] - h * e)) / (2 * h) for e in np.eye(9)])
-    w = np.r_[[s.w_ee_position] * 3, [s.w_ee_roll_pitch] * 2, s.w_ee_yaw]
+    w = np.r_[[s.ee_position_weight] * 3, [s.ee_roll_pitch_weight] * 2, s.ee_yaw_weight]
     gn = 2 * dts[k - 1] * J.T @ (w[:, None] * J)
     # the rest of Q at node k: joint barriers (diagonal on q) and the region barrier (diagonal on x, y, yaw)
     rest = quad.Q[k - 1] - gn

@@ -110,7 +110,7 @@ def test_whole_body_mpc_in_the_loop(model):
     tl, (lt, xyz, quat, s, extr, bt, base) = straight_line(4.0)
     r = np.tile([0.06, 0.06, 0.1], (len(lt), 1))
     ref = LayerReference(0, lt, s, xyz, quat, extr, bt, base, lt, r, r)
-    ctl = mpc_controller_for_layer(model, MPCSettings(base_mode="hybrid"), ref)
+    ctl = mpc_controller_for_layer(model, MPCSettings(mode="hybrid"), ref)
     tr = _run(model, tl, ctl, np.random.default_rng(4))
     assert tr.barrier_names == list(BARRIER_NAMES)
     assert tr.ee_error_m().mean() < 1e-3 and tr.ee_error_m().max() < 3e-3
@@ -149,7 +149,7 @@ def _mpc_run(model, seconds, latency, compensation, seed=4, **plant_errors):
     tl, (lt, xyz, quat, s, extr, bt, base) = straight_line(seconds)
     r = np.tile([0.06, 0.06, 0.1], (len(lt), 1))
     ref = LayerReference(0, lt, s, xyz, quat, extr, bt, base, lt, r, r)
-    ctl = mpc_controller_for_layer(model, MPCSettings(base_mode="hybrid", delay_compensation=compensation), ref,
+    ctl = mpc_controller_for_layer(model, MPCSettings(mode="hybrid", delay_compensation=compensation), ref,
                                    latency=latency, base_rate_hz=50.0)
     rng = np.random.default_rng(seed)
     plant = make_plant(model, rng, **plant_errors)
