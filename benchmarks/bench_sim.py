@@ -109,7 +109,7 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
                                            cfg.drive.half_width_m, lag),
                         ServoParams(**cfg.servo.model_dump()), BreakawayFriction(**e.friction.model_dump()),
                         WheelSlip(**e.slip.model_dump()), ArmSag(**e.sag.model_dump()),
-                        JitterParams(e.jitter.enabled, tuple(e.jitter.amplitude_rad), e.jitter.frequency_hz,
+                        JitterParams(e.jitter.enabled, list(e.jitter.amplitude_rad), e.jitter.frequency_hz,
                                      e.jitter.damping, e.jitter.fade_speed_radps), rd, rj)
     loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rl)
     settings = cfg.mpc.to_settings()

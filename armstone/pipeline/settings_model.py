@@ -57,7 +57,8 @@ def config_model(cls: type, name: str, module: str, doc: str | None = None, *, e
         if f.default is not dataclasses.MISSING:
             default = Field(f.default, description=meta["doc"], **bounds)
         else:
-            default = Field(default_factory=f.default_factory, description=meta["doc"], **bounds)
+            # the value itself (pydantic copies a mutable default per instance), so the schema shows it
+            default = Field(f.default_factory(), description=meta["doc"], **bounds)
         fields[f.name] = (tp, default)
     for key, spec in (extra or {}).items():
         if key in fields:

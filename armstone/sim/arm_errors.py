@@ -16,20 +16,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armstone.settings import check_settings, setting
+
 
 @dataclass(frozen=True)
 class ArmSag:
-    """Vertical drop of the nozzle growing with the arm's horizontal stretch.
+    """The end effector is lower at full arm stretch (paper Sec. V: about 4 mm).
 
-    The drop is ``-max_drop_m * clip((rho - near_m) / (far_m - near_m), 0, 1)`` where ``rho`` is the
+    A vertical drop of the nozzle growing with the arm's horizontal stretch:
+
+    ``-max_drop_m * clip((rho - near_m) / (far_m - near_m), 0, 1)`` where ``rho`` is the
     horizontal distance from the arm's base axis to the nozzle: linear in the load moment, which is
     linear in the stretch.
     """
 
-    enabled: bool
-    max_drop_m: float
-    near_m: float
-    far_m: float
+    enabled: bool = setting(True, doc="simulate it")
+    max_drop_m: float = setting(0.004, unit="m", ge=0, doc="drop at full stretch, m (paper Sec. V)")
+    near_m: float = setting(0.2, unit="m", ge=0, doc="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest print point the mount reaches, configs/robot/armstone.yaml)")
+    far_m: float = setting(0.75, unit="m", gt=0, doc="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
 
     def drop_m(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> float:
         """Drop (a negative z offset), m, for the arm base at ``world2arm_xy`` (2,) and the nozzle

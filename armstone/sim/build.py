@@ -1,6 +1,6 @@
 """Assemble a :class:`~armstone.sim.plant.Plant` and a localisation source from plain parameters.
 
-The ``simulate`` stage's config blocks map one to one onto the dataclasses here; tests build them
+The ``simulate`` stage's config blocks are derived from the dataclasses here (or map one to one onto them); tests build them
 directly. Every random stream of a layer comes from one :class:`numpy.random.SeedSequence` made
 from ``(seed, layer)``, so a layer's draws do not depend on which layers ran before it (a resumed
 run gives the same bytes as an uninterrupted one).
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armstone.robot.model import RobotModel
+from armstone.settings import check_settings, setting
 from armstone.sim.arm_errors import ArmSag, JointJitter
 from armstone.sim.base_drive import BreakawayFriction, HolonomicBase, MecanumGeometry, WheelSlip
 from armstone.sim.plant import Plant
@@ -32,23 +33,31 @@ class DriveParams:
 
 @dataclass(frozen=True)
 class ServoParams:
-    """The arm's interface and pybullet's servo: rate (the plant's tick), torque, solver."""
+    """The arm's velocity interface and pybullet's servo; its rate is the plant's tick."""
 
-    rate_hz: float
-    max_torque_nm: float
-    solver_iterations: int
-    gravity_mps2: float
+    rate_hz: float = setting(100.0, unit="Hz", gt=0, doc="joint velocity commands a second = policy rate, Hz (paper Sec. III-B, III-C)")
+    max_torque_nm: float = setting(50.0, gt=0, doc="servo torque limit per joint, N m (chosen here: above what the xArm6 needs to hold itself, so it never saturates while printing)")
+    solver_iterations: int = setting(10, ge=1, doc="pybullet solver iterations per step (chosen here: setpoint tracking within 0.6 mrad, measured; 50 gives 0.5 mrad at 1.6x the cost)")
+    gravity_mps2: float = setting(9.81, ge=0, doc="gravity, m/s^2")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
 
 
 @dataclass(frozen=True)
 class JitterParams:
-    """:class:`~armstone.sim.arm_errors.JointJitter` without its generator and tick."""
+    """Low-speed joint jitter of the xArm firmware (paper Sec. V: 0.6 mm mean, 1.9 mm max EE error, base still).
 
-    enabled: bool
-    amplitude_rad: tuple[float, ...]
-    frequency_hz: float
-    damping: float
-    fade_speed_radps: float
+    :class:`~armstone.sim.arm_errors.JointJitter` without its generator and tick."""
+
+    enabled: bool = setting(True, doc="simulate it")
+    amplitude_rad: list[float] = setting([2.9e-4, 1.45e-3, 1.45e-3, 2.9e-4, 1.45e-3, 2.9e-4], doc="stationary std of each joint's offset, rad (calibrated here with `benchmarks/bench_sim.py jitter` to the paper's EE figures, in the loop with the default delays as the paper measured them on the robot: 0.61 mm mean, 1.95 mm max; pitch joints 2, 3, 5 dominate: the oscillation is mostly vertical)")
+    frequency_hz: float = setting(3.0, unit="Hz", gt=0, doc="natural frequency of the oscillation, Hz (chosen here: visible as a slow wobble on video)")
+    damping: float = setting(0.3, gt=0, doc="damping ratio (chosen here)")
+    fade_speed_radps: float = setting(0.2, unit="rad/s", gt=0, doc="joint speed at which the jitter has faded out, rad/s (chosen here: printing joint speeds stay below it)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
 
 
 def layer_streams(seed: int, layer: int, n: int = 3) -> list[np.random.Generator]:

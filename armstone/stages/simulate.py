@@ -34,25 +34,22 @@ from typing import Any, Literal
 from pydantic import Field, field_validator
 
 from armstone.io.run_clock import DEFAULT_RUN_START_UTC
+from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
+from armstone.sim.arm_errors import ArmSag
+from armstone.sim.base_drive import BreakawayFriction, WheelSlip
+from armstone.sim.build import JitterParams, ServoParams
 from armstone.pipeline.units import Hertz, Metres, MetresPerSecond, Radians, RadiansPerSecond, Seconds
 from armstone.stages.mpc_config import MPCConfig
 
 
-class FrictionConfig(StageConfig):
-    """Breakaway friction of the wheels (paper Sec. II-C: slow steady motion from standstill is hard)."""
-
-    enabled: bool = Field(True, description="simulate it")
-    breakaway_speed_mps: MetresPerSecond = Field(0.015, ge=0, description="commanded wheel surface speed a wheel at rest needs to start, m/s (chosen here: half the 3 cm/s print speed; the paper gives no figure)")
-    stop_speed_mps: MetresPerSecond = Field(0.005, ge=0, description="a moving wheel commanded below this sticks, m/s (chosen here: a third of the breakaway speed, the usual static/kinetic hysteresis)")
-
-
-class SlipConfig(StageConfig):
-    """Wheel slip: why wheel odometry drifts (paper Sec. VI-B)."""
-
-    enabled: bool = Field(True, description="simulate it")
-    scale_std: float = Field(0.02, ge=0, description="std of a per-layer scale error of the motion on each axis (chosen here: 2 %, typical of mecanum odometry on a hard floor)")
-    noise_std: float = Field(0.05, ge=0, description="std of random slip per tick as a fraction of the motion (chosen here)")
+#: The plant's error sources and the arm's servo: each block is derived from the domain dataclass that
+#: holds its defaults, units, bounds and their sources (armstone.settings).
+FrictionConfig = config_model(BreakawayFriction, "FrictionConfig", __name__, doc=BreakawayFriction.__doc__.split("\n\n")[0])
+SlipConfig = config_model(WheelSlip, "SlipConfig", __name__, doc=WheelSlip.__doc__.split("\n\n")[0])
+SagConfig = config_model(ArmSag, "SagConfig", __name__, doc=ArmSag.__doc__.split("\n\n")[0])
+JitterConfig = config_model(JitterParams, "JitterConfig", __name__, doc=JitterParams.__doc__.split("\n\n")[0])
+ServoConfig = config_model(ServoParams, "ServoConfig", __name__)
 
 
 class DriveLagConfig(StageConfig):
@@ -60,25 +57,6 @@ class DriveLagConfig(StageConfig):
 
     enabled: bool = Field(True, description="simulate it")
     response_time_s: Seconds = Field(0.05, ge=0, description="first-order time constant of each wheel's speed, s (chosen here: a VESC speed loop on a 91:1 geared EC45, paper Sec. III-A)")
-
-
-class SagConfig(StageConfig):
-    """The end effector is lower at full arm stretch (paper Sec. V: about 4 mm)."""
-
-    enabled: bool = Field(True, description="simulate it")
-    max_drop_m: Metres = Field(0.004, ge=0, description="drop at full stretch, m (paper Sec. V)")
-    near_m: Metres = Field(0.2, ge=0, description="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest print point the mount reaches, configs/robot/armstone.yaml)")
-    far_m: Metres = Field(0.75, gt=0, description="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches)")
-
-
-class JitterConfig(StageConfig):
-    """Low-speed joint jitter of the xArm firmware (paper Sec. V: 0.6 mm mean, 1.9 mm max EE error, base still)."""
-
-    enabled: bool = Field(True, description="simulate it")
-    amplitude_rad: list[float] = Field([2.9e-4, 1.45e-3, 1.45e-3, 2.9e-4, 1.45e-3, 2.9e-4], description="stationary std of each joint's offset, rad (calibrated here with `benchmarks/bench_sim.py jitter` to the paper's EE figures, in the loop with the default delays as the paper measured them on the robot: 0.61 mm mean, 1.95 mm max; pitch joints 2, 3, 5 dominate: the oscillation is mostly vertical)")
-    frequency_hz: Hertz = Field(3.0, gt=0, description="natural frequency of the oscillation, Hz (chosen here: visible as a slow wobble on video)")
-    damping: float = Field(0.3, gt=0, description="damping ratio (chosen here)")
-    fade_speed_radps: RadiansPerSecond = Field(0.2, gt=0, description="joint speed at which the jitter has faded out, rad/s (chosen here: printing joint speeds stay below it)")
 
 
 class ErrorsConfig(StageConfig):
@@ -98,15 +76,6 @@ class DriveConfig(StageConfig):
     wheel_radius_m: Metres = Field(0.076, gt=0, description="mecanum wheel radius, m (chosen here: 152 mm wheels)")
     half_length_m: Metres = Field(0.3, gt=0, description="wheel contact from the centre along base x, m (chosen here: inside the 0.8 m footprint)")
     half_width_m: Metres = Field(0.26, gt=0, description="wheel contact from the centre along base y, m (chosen here: inside the 0.62 m footprint)")
-
-
-class ServoConfig(StageConfig):
-    """The arm's velocity interface and pybullet's servo; its rate is the plant's tick."""
-
-    rate_hz: Hertz = Field(100.0, gt=0, description="joint velocity commands a second = policy rate, Hz (paper Sec. III-B, III-C)")
-    max_torque_nm: float = Field(50.0, gt=0, description="servo torque limit per joint, N m (chosen here: above what the xArm6 needs to hold itself, so it never saturates while printing)")
-    solver_iterations: int = Field(10, ge=1, description="pybullet solver iterations per step (chosen here: setpoint tracking within 0.6 mrad, measured; 50 gives 0.5 mrad at 1.6x the cost)")
-    gravity_mps2: float = Field(9.81, ge=0, description="gravity, m/s^2")
 
 
 class ExternalConfig(StageConfig):
@@ -269,9 +238,7 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
                   start_ns: int = 0):
     """Build the plant, localisation and controller of one layer and run it (shown in ``live``, a
     :class:`armstone.sim.live_view.LiveView`, when given)."""
-    from armstone.sim.arm_errors import ArmSag
-    from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-    from armstone.sim.build import DriveParams, JitterParams, ServoParams, build_plant, layer_streams
+    from armstone.sim.build import DriveParams, build_plant, layer_streams
     from armstone.sim.localisation import build_localisation
     from armstone.sim.mpc_adapter import mpc_controller_for_layer
     from armstone.sim.session import simulate_print_layer
@@ -282,12 +249,11 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
     plant = build_plant(
         model,
         DriveParams(cfg.drive.rate_hz, cfg.drive.wheel_radius_m, cfg.drive.half_length_m, cfg.drive.half_width_m, lag),
-        ServoParams(**cfg.servo.model_dump()),
-        BreakawayFriction(**e.friction.model_dump()),
-        WheelSlip(**e.slip.model_dump()),
-        ArmSag(**e.sag.model_dump()),
-        JitterParams(e.jitter.enabled, tuple(e.jitter.amplitude_rad), e.jitter.frequency_hz, e.jitter.damping,
-                     e.jitter.fade_speed_radps),
+        settings_from(ServoParams, cfg.servo),
+        settings_from(BreakawayFriction, e.friction),
+        settings_from(WheelSlip, e.slip),
+        settings_from(ArmSag, e.sag),
+        settings_from(JitterParams, e.jitter),
         rng_drive, rng_jitter,
     )
     shown = plant

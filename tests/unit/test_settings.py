@@ -17,7 +17,11 @@ from armstone.plan.transit import TransitSettings
 from armstone.reach.build import MapSettings
 from armstone.settings import check_settings, setting
 from armstone.stages.irm import IrmConfig
+from armstone.sim.arm_errors import ArmSag
+from armstone.sim.base_drive import BreakawayFriction, WheelSlip
+from armstone.sim.build import JitterParams, ServoParams
 from armstone.stages.mpc_config import MPCConfig
+from armstone.stages.simulate import FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
 
@@ -72,6 +76,11 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (TransitSettings, TransitConfig, {"resolution_m", "resolution_rad"}),
     (SmoothSettings, SmoothConfig, set()),
     (MPCSettings, MPCConfig, set()),
+    (BreakawayFriction, FrictionConfig, set()),
+    (WheelSlip, SlipConfig, set()),
+    (ArmSag, SagConfig, set()),
+    (JitterParams, JitterConfig, set()),
+    (ServoParams, ServoConfig, set()),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
