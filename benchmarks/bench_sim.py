@@ -92,6 +92,7 @@ class _Timed:
 
 def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     """One closed-loop layer as the stage runs it; returns (trace, metrics dict)."""
+    from armstone.pipeline.settings_model import settings_from
     from armstone.robot.model import RobotModel
     from armstone.sim.arm_errors import ArmSag
     from armstone.sim.base_drive import BreakawayFriction, WheelSlip
@@ -107,15 +108,14 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     lag = e.drive_lag.response_time_s if e.drive_lag.enabled else 0.0
     plant = build_plant(model, DriveParams(cfg.drive.rate_hz, cfg.drive.wheel_radius_m, cfg.drive.half_length_m,
                                            cfg.drive.half_width_m, lag),
-                        ServoParams(**cfg.servo.model_dump()), BreakawayFriction(**e.friction.model_dump()),
-                        WheelSlip(**e.slip.model_dump()), ArmSag(**e.sag.model_dump()),
-                        JitterParams(e.jitter.enabled, list(e.jitter.amplitude_rad), e.jitter.frequency_hz,
-                                     e.jitter.damping, e.jitter.fade_speed_radps), rd, rj)
+                        settings_from(ServoParams, cfg.servo), settings_from(BreakawayFriction, e.friction),
+                        settings_from(WheelSlip, e.slip), settings_from(ArmSag, e.sag),
+                        settings_from(JitterParams, e.jitter), rd, rj)
     loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rl)
     settings = cfg.mpc.to_settings()
     latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
     measured = cfg.delay.compute == "measured"
-    ctl = mpc_controller_for_layer(model, settings, ref, cfg.mpc.region_frame, latency=latency,
+    ctl = mpc_controller_for_layer(model, settings, ref, settings.region_frame, latency=latency,
                                    base_rate_hz=cfg.drive.rate_hz, compute_from_solve_time=measured)
     timers = {}
     if shares:

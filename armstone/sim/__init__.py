@@ -8,7 +8,9 @@ Light to import (numpy only); pybullet, placo and mcap load inside the functions
   100 Hz arm velocity interface with low-speed jitter, end-effector sag),
   :mod:`~armstone.sim.localisation` (external, odometry, SLAM);
 - :func:`~armstone.sim.loop.run_layer` (the closed loop), :mod:`~armstone.sim.session` (a print layer
-  from references to files), :class:`SimulationDiverged`.
+  from references to files), :mod:`~armstone.sim.layer_run` (a layer of a run from plain settings to
+  its metrics: what the ``simulate`` stage calls), :mod:`~armstone.sim.run_labels` (what a trace's
+  ``meta`` says the run was, for the evaluation's labels), :class:`SimulationDiverged`.
 """
 
 from armstone.sim.bead import DepositedBead

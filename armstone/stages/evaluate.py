@@ -74,7 +74,7 @@ class EvaluateConfig(StageConfig):
     base_turn_quantile: float = Field(0.9, ge=0, lt=1, description="samples whose base-reference yaw rate is above "
                                       "this quantile are 'turns' (chosen here: the fastest-turning tenth, Fig. 5a)")
     region_frame: Literal["auto", "world", "reference"] = Field(
-        "auto", description="axes of r_x, r_y: 'auto' takes the simulation's mpc.region_frame (world if absent)")
+        "auto", description="axes of r_x, r_y: 'auto' takes the simulation's mpc.region_frame (its traces record it)")
     registration_radius_m: Metres = Field(0.01, gt=0, description="layer registration pairs design samples closer "
                                           "than this in plan, m (chosen here: the 1 cm line spacing)")
     base_path_spacing_m: Metres = Field(0.005, gt=0, description="the planned base path is densified to this to "
@@ -85,50 +85,6 @@ class EvaluateConfig(StageConfig):
     ref_tolerance_m: Metres = Field(0.002, gt=0, description="refuse to evaluate when the simulation's reference "
                                     "strays further than this from the task's path, m (chosen here: the task "
                                     "and simulation do not belong together beyond interpolation error)")
-
-
-def _find(config: dict[str, Any], *paths: str) -> Any:
-    for path in paths:
-        node: Any = config
-        for part in path.split("."):
-            if not isinstance(node, dict) or part not in node:
-                node = None
-                break
-            node = node[part]
-        if node is not None:
-            return node
-    return None
-
-
-def run_labels(sim_config: dict[str, Any], meta: dict[str, Any] | None = None) -> dict[str, Any]:
-    """How a simulation is labelled in tables and legends: its MPC mode, localisation, error sources.
-
-    Read from the trace's ``meta`` (what the simulation says it ran) first, then from its config.
-    """
-    meta = meta or {}
-    mode = meta.get("mode") or _find(sim_config, "mpc.base_mode", "mpc.mode")
-    loc = meta.get("localisation") or _find(sim_config, "localisation.kind")
-    on = meta.get("error_sources")
-    if on is None:
-        errors = _find(sim_config, "errors")
-        on = sorted(k for k, v in errors.items() if isinstance(v, dict) and v.get("enabled")) if isinstance(errors, dict) else []
-    frame = meta.get("region_frame") or _find(sim_config, "mpc.region_frame") or "world"
-    return {"mode": str(mode) if mode else "unknown", "localisation": str(loc) if isinstance(loc, str) else "unknown",
-            "error_sources": sorted(str(x) for x in on), "region_frame": str(frame), "delay": _delay_label(meta)}
-
-
-def _delay_label(meta: dict[str, Any]) -> str:
-    """``"arm 50 ms, base 60 ms, predict"``: the trace's sensing-to-acting delays and their compensation."""
-    ticks = meta.get("delay_ticks")
-    if not isinstance(ticks, dict):
-        return "none recorded"
-    ms = 1e3 * float(meta.get("dt_s", 0.01))
-    compute = ticks.get("compute", 0)
-    c = 0 if compute == "measured" else int(compute)
-    arm = (ticks.get("arm_measurement", 0) + c + ticks.get("arm_actuation", 0)) * ms
-    base = (ticks.get("base_measurement", 0) + c + ticks.get("base_actuation", 0)) * ms
-    extra = " + measured compute" if compute == "measured" else ""
-    return f"arm {arm:.0f} ms, base {base:.0f} ms{extra}, {meta.get('delay_compensation', 'none')}"
 
 
 def _decimate(t_s, rate_hz: float):
@@ -205,6 +161,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     from armstone.evaluate import ExecutedLayer, ReferencePath, evaluate_run
     from armstone.evaluate.files import EvaluationDoc, LayerEvaluationFiles
     from armstone.evaluate.layer import WALL_CLOCK_METRICS
+    from armstone.sim.run_labels import RunLabels
     from armstone.sim.trace import SimTrace
     from armstone.task.print_task import PrintTask
 
@@ -224,7 +181,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         return SimTrace.load_layer(sim_dir, L)
 
     first = trace(wanted[0])
-    labels = run_labels(sim_art.config, first.meta)
+    labels = RunLabels.of_trace(first.meta, SimTrace.layer_path(sim_dir, wanted[0])).as_dict()
     frame = labels["region_frame"] if cfg.region_frame == "auto" else cfg.region_frame
     params = _params(cfg, frame, task.bead_width_m)
     statuses: dict[int, dict[str, Any]] = {}

@@ -38,7 +38,8 @@ from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-from armstone.sim.build import JitterParams, ServoParams
+from armstone.sim.build import DriveParams, JitterParams, ServoParams
+from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
 from armstone.pipeline.units import Hertz, Metres, MetresPerSecond, Radians, RadiansPerSecond, Seconds
 from armstone.stages.mpc_config import MPCConfig
 
@@ -234,91 +235,46 @@ def _layer_reference(task, smooth, regions, L: int):
                           base.t_s, base.xyyaw, reg_t, reg_lo, reg_hi)
 
 
-def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress, live=None,
-                  start_ns: int = 0):
-    """Build the plant, localisation and controller of one layer and run it (shown in ``live``, a
-    :class:`armstone.sim.live_view.LiveView`, when given)."""
-    from armstone.sim.build import DriveParams, build_plant, layer_streams
-    from armstone.sim.localisation import build_localisation
-    from armstone.sim.mpc_adapter import mpc_controller_for_layer
-    from armstone.sim.session import simulate_print_layer
-
+def _run_settings(cfg: SimulateConfig) -> LayerRunSettings:
+    """The domain's settings of every layer's closed loop, from the config."""
     e = cfg.errors
-    rng_drive, rng_jitter, rng_loc = layer_streams(cfg.seed, ref.layer)
     lag = e.drive_lag.response_time_s if e.drive_lag.enabled else 0.0
-    plant = build_plant(
-        model,
-        DriveParams(cfg.drive.rate_hz, cfg.drive.wheel_radius_m, cfg.drive.half_length_m, cfg.drive.half_width_m, lag),
-        settings_from(ServoParams, cfg.servo),
-        settings_from(BreakawayFriction, e.friction),
-        settings_from(WheelSlip, e.slip),
-        settings_from(ArmSag, e.sag),
-        settings_from(JitterParams, e.jitter),
-        rng_drive, rng_jitter,
+    servo = settings_from(ServoParams, cfg.servo)
+    return LayerRunSettings(
+        seed=cfg.seed,
+        drive=DriveParams(cfg.drive.rate_hz, cfg.drive.wheel_radius_m, cfg.drive.half_length_m,
+                          cfg.drive.half_width_m, lag),
+        servo=servo, friction=settings_from(BreakawayFriction, e.friction), slip=settings_from(WheelSlip, e.slip),
+        sag=settings_from(ArmSag, e.sag), jitter=settings_from(JitterParams, e.jitter),
+        localisation_kind=cfg.localisation.kind, localisation_params=cfg.localisation.params(),
+        latency=cfg.delay.latency(cfg.localisation.kind, 1.0 / servo.rate_hz),
+        compute_measured=cfg.delay.compute == "measured",
+        mpc=cfg.mpc.to_settings(), mpc_rate_hz=cfg.mpc_rate_hz, max_ee_error_m=cfg.max_ee_error_m,
+        q_start=cfg.q_start, start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
+        error_sources=tuple(name for name, block in e if block.enabled),
     )
-    shown = plant
-    if live is not None:
-        from armstone.sim.live_view import LivePlant
-
-        live.begin_layer(ref.layer, start_ns, 1.0 / cfg.servo.rate_hz, ref.xyz_m, ref.base_xyyaw)
-        shown = LivePlant(plant, live)
-    try:
-        loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rng_loc)
-        latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
-        measured = cfg.delay.compute == "measured"
-        controller = mpc_controller_for_layer(model, settings, ref, region_frame, latency=latency,
-                                              base_rate_hz=cfg.drive.rate_hz, compute_from_solve_time=measured)
-        on = [name for name, block in e if block.enabled]
-        meta = {"mode": settings.mode, "localisation": cfg.localisation.kind, "seed": cfg.seed,
-                "region_frame": region_frame, "error_sources": on, "delay_compensation": settings.delay_compensation}
-        return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
-                                    max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
-                                    start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
-                                    on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
-    finally:
-        plant.close()
 
 
 @dataclass(frozen=True)
 class _LayerJob:
     """What a worker needs to simulate one layer (it pickles: a process pool or Ray runs it)."""
 
-    cfg: SimulateConfig
+    run: LayerRunSettings
     model: Any
     ref: Any
-    settings: Any
-    region_frame: str
 
 
 def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int = 0):
-    """One layer's closed loop, anywhere: ``(trace, None)``, or ``(partial trace, (t_s, what))``
-    when it diverged (a result: the caller keeps it). ``live`` and ``start_ns`` serve the live view,
-    which only an in-process run has."""
-    from armstone.sim.errors import SimulationDiverged
-
-    try:
-        return _simulate_one(job.cfg, job.model, job.ref, job.settings, job.region_frame, on_progress, live,
-                             start_ns), None
-    except SimulationDiverged as exc:
-        if exc.trace is None:
-            raise
-        return exc.trace, (float(exc.t_s), str(exc.what))
+    return simulate_layer(job.run, job.model, job.ref, on_progress, live, start_ns)
 
 
-def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
-                  robot) -> tuple[dict[str, float], dict[str, float]]:
+def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
+                robot) -> tuple[dict[str, float], dict[str, float]]:
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
-    import numpy as np
-
     from armstone.sim.bead import DepositedBead
-    from armstone.sim.contacts import footprint_contacts
     from armstone.sim.layer_log import LogRates
-    from armstone.sim.timeline import rate_ticks
-    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
     from armstone.sim.session import write_layer_files
     from armstone.sim.trace import SimTrace
-    from armstone.task.layer import ORDER_STRIDE
-    from armstone.task.volume import PrintedVolume
 
     lg = cfg.log
     rates = LogRates(lg.transform_rate_hz, lg.plot_rate_hz, lg.scene_rate_hz, lg.scene_point_spacing_m, lg.compression,
@@ -330,35 +286,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, s
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
         timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot,
     )
-    beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
-    volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
-    idx = np.flatnonzero(rate_ticks(trace.t_s, cfg.contact_rate_hz))
-    contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
-                                  (float(model.base_size_m[0]), float(model.base_size_m[1])))
-    m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
-    walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
-    walls.update(timings)
-    written = sum(timings.values())
-    walls["realtime_factor_with_files"] = (trace.duration_s / (walls["wall_s"] + written) if walls["wall_s"] > 0
-                                           else float("nan"))
-    m["diverged"] = float(trace.meta.get("status") != "complete")
-    if m["diverged"]:
-        m["diverged_t_s"] = trace.duration_s
-    m["loop_delay_arm_ms"], m["loop_delay_base_ms"] = _loop_delays_ms(trace.meta.get("delay_ticks", {}), trace.meta)
-    return {k: float(v) for k, v in m.items()}, walls
-
-
-def _loop_delays_ms(ticks: dict, meta: dict) -> tuple[float, float]:
-    """Sensing-to-acting delay of the arm and the base loop, ms (a measured compute delay: its median)."""
-    import numpy as np
-
-    dt = float(meta.get("dt_s", 0.01))
-    compute = ticks.get("compute", 0)
-    if compute == "measured":
-        compute = float(meta.get("compute_ticks_median", 0.0))
-    arm = ticks.get("arm_measurement", 0) + compute + ticks.get("arm_actuation", 0)
-    base = ticks.get("base_measurement", 0) + compute + ticks.get("base_actuation", 0)
-    return float(np.round(arm * dt * 1e3, 6)), float(np.round(base * dt * 1e3, 6))
+    return layer_results(trace, ref, model, task, earlier, cfg.contact_rate_hz, timings)
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
@@ -380,8 +308,8 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     if bad or len(set(layers)) != len(layers) or layers != sorted(layers):
         raise InputError(f"layers must be distinct, increasing 0-based indices below {task.n_layers}; got {layers}",
                          key="layers")
-    settings = cfg.mpc.to_settings()
-    region_frame = settings.region_frame
+    run_settings = _run_settings(cfg)
+    settings = run_settings.mpc
     regions = ctx.inputs.get("regions")
     if settings.uses_base_regions and regions is None:
         raise InputError(f"mpc mode {settings.mode!r} needs feasible regions: wire a 'regions' input",
@@ -405,7 +333,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     live = _live_view(cfg, model, task, robot)
     span = {L: float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers}
     todo = [L for L in layers if not ctx.units[f"layer{L}"].done]
-    jobs = [_LayerJob(cfg, model, refs[L], settings, region_frame) for L in todo]
+    jobs = [_LayerJob(run_settings, model, refs[L]) for L in todo]
     with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar, contextlib.ExitStack() as stack:
         if live is not None:
             stack.callback(live.close)
@@ -426,7 +354,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             results = ctx.map(_simulate_layer, jobs)
         for i, L in enumerate(layers):
             bar.describe(f"simulated, layer {i + 1}/{len(layers)} (layer{L})")
-            earlier = [beads.get(j) or _planned_bead(task.layers[j]) for j in range(L)]
+            earlier = [beads.get(j) or planned_bead(task.layers[j]) for j in range(L)]
             unit = ctx.units[f"layer{L}"]
             reused = unit.done
             if not unit.done:
@@ -440,7 +368,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                     bar.advance(max(span[L] - diverged[0], 0.0))
                 if live is not None:
                     live.end_layer(str(trace.meta.get("status", "complete")))
-                unit_metrics, walls = _finish_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
+                unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(span[L])
@@ -471,13 +399,6 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
         robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
     return LiveView(context, robot, bead_width_m=task.bead_width_m, base_size_m=model.base_size_m)
-
-
-def _planned_bead(layer):
-    """A layer this run does not simulate, as if printed exactly on its reference."""
-    from armstone.sim.bead import DepositedBead
-
-    return DepositedBead(layer.index, layer.t_s, layer.xyz_m, layer.s_m, layer.extruding)
 
 
 STAGE = StageDef(

@@ -1,0 +1,169 @@
+"""One layer of a simulated print run, from plain settings to its results.
+
+:func:`simulate_layer` builds the layer's plant, localisation and controller from a
+:class:`LayerRunSettings` and runs the closed loop (a divergence is a result: the partial trace
+comes back with where and why); :func:`layer_results` measures what it did against the beads laid
+before it (the printed volume, the base footprint's contacts with it, the layer's metrics);
+:func:`planned_bead` stands for a layer the run does not simulate. The ``simulate`` stage loads the
+inputs, calls these and saves what they return.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armstone.control.delay import LoopLatency
+from armstone.control.settings import MPCSettings
+from armstone.sim.arm_errors import ArmSag
+from armstone.sim.base_drive import BreakawayFriction, WheelSlip
+from armstone.sim.bead import DepositedBead
+from armstone.sim.build import DriveParams, JitterParams, ServoParams
+from armstone.sim.run_labels import run_meta
+from armstone.sim.session import LayerReference
+from armstone.sim.trace import SimTrace
+
+
+@dataclass(frozen=True)
+class LayerRunSettings:
+    """All a layer's closed loop needs besides the robot and its references (plain: it pickles to a
+    worker process or a Ray task).
+
+    Attributes
+    ----------
+    seed : int
+        Seed of the run; a layer's streams are ``(seed, layer)`` (:func:`armstone.sim.build.layer_streams`).
+    drive, servo, friction, slip, sag, jitter
+        The plant (:func:`armstone.sim.build.build_plant`).
+    localisation_kind : str
+        ``external``, ``odometry`` or ``slam``; ``localisation_params`` its parameters.
+    latency : LoopLatency
+        The loop's delays in plant ticks; ``compute_measured``: the compute delay is each solve's wall time.
+    mpc : MPCSettings
+    mpc_rate_hz : float
+        MPC solves a second, Hz.
+    max_ee_error_m : float
+        A true EE error beyond this stops the layer as diverged, m.
+    q_start : list of float or None
+        Arm start configuration, rad; None: IK onto the first print point with ``start_ik_seeds``
+        seeds and ``start_ik_restarts`` restarts.
+    error_sources : tuple of str
+        The plant's error sources that are on (the trace's ``meta`` records them).
+    """
+
+    seed: int
+    drive: DriveParams
+    servo: ServoParams
+    friction: BreakawayFriction
+    slip: WheelSlip
+    sag: ArmSag
+    jitter: JitterParams
+    localisation_kind: str
+    localisation_params: dict[str, Any]
+    latency: LoopLatency
+    compute_measured: bool
+    mpc: MPCSettings
+    mpc_rate_hz: float
+    max_ee_error_m: float
+    q_start: list[float] | None
+    start_ik_seeds: int
+    start_ik_restarts: int
+    error_sources: tuple[str, ...]
+
+
+def simulate_layer(run: LayerRunSettings, model, ref: LayerReference, on_progress: Callable[[float], Any] | None = None,
+                   live=None, start_ns: int = 0) -> tuple[SimTrace, tuple[float, str] | None]:
+    """One layer's closed loop: ``(trace, None)``, or ``(partial trace, (t_s, what))`` when it diverged.
+
+    ``live`` (a :class:`armstone.sim.live_view.LiveView`) shows it as it runs, from ``start_ns`` on the
+    run's timeline; only an in-process run has one.
+    """
+    from armstone.sim.errors import SimulationDiverged
+
+    try:
+        return _run(run, model, ref, on_progress, live, start_ns), None
+    except SimulationDiverged as exc:
+        if exc.trace is None:
+            raise
+        return exc.trace, (float(exc.t_s), str(exc.what))
+
+
+def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, start_ns: int) -> SimTrace:
+    from armstone.sim.build import build_plant, layer_streams
+    from armstone.sim.localisation import build_localisation
+    from armstone.sim.mpc_adapter import mpc_controller_for_layer
+    from armstone.sim.session import simulate_print_layer
+
+    rng_drive, rng_jitter, rng_loc = layer_streams(run.seed, ref.layer)
+    plant = build_plant(model, run.drive, run.servo, run.friction, run.slip, run.sag, run.jitter, rng_drive, rng_jitter)
+    shown = plant
+    if live is not None:
+        from armstone.sim.live_view import LivePlant
+
+        live.begin_layer(ref.layer, start_ns, 1.0 / run.servo.rate_hz, ref.xyz_m, ref.base_xyyaw)
+        shown = LivePlant(plant, live)
+    try:
+        loc = build_localisation(run.localisation_kind, run.localisation_params, rng_loc)
+        s = run.mpc
+        controller = mpc_controller_for_layer(model, s, ref, s.region_frame, latency=run.latency,
+                                              base_rate_hz=run.drive.rate_hz,
+                                              compute_from_solve_time=run.compute_measured)
+        meta = run_meta(s.mode, run.localisation_kind, run.seed, s.region_frame, list(run.error_sources),
+                        s.delay_compensation)
+        return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=run.mpc_rate_hz,
+                                    max_ee_error_m=run.max_ee_error_m, q_start=run.q_start, meta=meta,
+                                    start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
+                                    on_progress=on_progress, latency=run.latency,
+                                    compute_from_solve_time=run.compute_measured)
+    finally:
+        plant.close()
+
+
+def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
+                  contact_rate_hz: float, file_timings: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s).
+
+    The printed volume is the beads of ``earlier`` (every layer below, printed or planned) and this
+    layer's; the base footprint's contacts with it are checked at ``contact_rate_hz``.
+    """
+    from armstone.sim.contacts import footprint_contacts
+    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
+    from armstone.sim.timeline import rate_ticks
+    from armstone.task.layer import ORDER_STRIDE
+    from armstone.task.volume import PrintedVolume
+
+    beads = [b.volume_input() for b in [*earlier, DepositedBead.from_trace(trace)]]
+    volume = PrintedVolume.from_beads(beads, task.bead_width_m, task.layer_height_m)
+    idx = np.flatnonzero(rate_ticks(trace.t_s, contact_rate_hz))
+    contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
+                                  (float(model.base_size_m[0]), float(model.base_size_m[1])))
+    m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
+    walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
+    walls.update(file_timings)
+    written = sum(file_timings.values())
+    walls["realtime_factor_with_files"] = (trace.duration_s / (walls["wall_s"] + written) if walls["wall_s"] > 0
+                                           else float("nan"))
+    m["diverged"] = float(trace.meta.get("status") != "complete")
+    if m["diverged"]:
+        m["diverged_t_s"] = trace.duration_s
+    m["loop_delay_arm_ms"], m["loop_delay_base_ms"] = loop_delays_ms(trace.meta.get("delay_ticks", {}), trace.meta)
+    return {k: float(v) for k, v in m.items()}, walls
+
+
+def loop_delays_ms(ticks: dict, meta: dict) -> tuple[float, float]:
+    """Sensing-to-acting delay of the arm and the base loop, ms (a measured compute delay: its median)."""
+    dt = float(meta.get("dt_s", 0.01))
+    compute = ticks.get("compute", 0)
+    if compute == "measured":
+        compute = float(meta.get("compute_ticks_median", 0.0))
+    arm = ticks.get("arm_measurement", 0) + compute + ticks.get("arm_actuation", 0)
+    base = ticks.get("base_measurement", 0) + compute + ticks.get("base_actuation", 0)
+    return float(np.round(arm * dt * 1e3, 6)), float(np.round(base * dt * 1e3, 6))
+
+
+def planned_bead(layer) -> DepositedBead:
+    """A layer (:class:`armstone.task.layer.Layer`) the run does not simulate, as if printed exactly on its reference."""
+    return DepositedBead(layer.index, layer.t_s, layer.xyz_m, layer.s_m, layer.extruding)
