@@ -96,6 +96,13 @@ class _Record:
         # kernels start none), so it is the layer's own, whatever else the machine runs.
         self.cpu0 = time.thread_time()
 
+    def record_truth(self, k: int, state, est: np.ndarray) -> None:
+        """The truth at the start of tick ``k`` and the base estimate the localisation gave."""
+        self.base_true[k] = state.base_xyyaw
+        self.base_est[k] = est
+        self.q[k] = state.q
+        self.ee[k] = state.ee
+
     def trace(self, upto: int, status: str, message: str = "") -> SimTrace:
         # Barrier values are written on solve ticks; each tick shows its last solve's.
         last = np.maximum.accumulate(np.where(self.solved[:upto], np.arange(upto), 0))
@@ -209,11 +216,8 @@ def run_layer(
         raise ValueError(f"latency.dt_s = {lat.dt_s} s differs from the plant's tick {dt} s")
     nq = int(np.asarray(q_start).shape[0])
     update = mpc_ticks(t_grid, mpc_rate_hz)
-    meta = {**(meta or {}), "dt_s": dt, "mpc_rate_hz": mpc_rate_hz,
-            "delay_ticks": {"arm_measurement": lat.arm_measurement, "base_measurement": lat.base_measurement,
-                            "compute": "measured" if compute_from_solve_time else lat.compute,
-                            "arm_actuation": lat.arm_actuation, "base_actuation": lat.base_actuation}}
-    rec = _Record(layer, timeline, nq, controller.barrier_names, update, meta)
+    rec = _Record(layer, timeline, nq, controller.barrier_names, update,
+                  _loop_meta(meta, dt, mpc_rate_hz, lat, compute_from_solve_time))
     ee_ref_xyz = timeline.ee_ref[:, :3]
     max_err2 = max_ee_error_m * max_ee_error_m
 
@@ -223,37 +227,19 @@ def run_layer(
     state = plant.reset(float(t_grid[0]), base_start, q_start)
     est = localisation.reset(state.base_xyyaw)
     controller.reset(float(t_grid[0]), np.concatenate([est, state.q]))
-    policy: Policy | None = None
-    pending: tuple[int, Policy] | None = None  # (tick it comes into force, policy)
-    n_mb, n_mq, n_ab, n_aq = lat.base_measurement, lat.arm_measurement, lat.base_actuation, lat.arm_actuation
-    u_zero = np.zeros(3 + nq)
-    # Per-tick glue in arrays made once: what the controller reads, what the subsystems hold.
-    x_read = np.empty(3 + nq)
-    u_held = np.empty(3 + nq)
-    next_progress = progress_every_s
-    done_s = 0.0
+    schedule = _PolicySchedule(controller, rec, update, lat.compute, dt, compute_from_solve_time, diverged)
+    sensing = _Sensing(rec, lat.base_measurement, lat.arm_measurement)
+    actuation = _Actuation(rec, lat.base_actuation, lat.arm_actuation)
+    progress = _Progress(on_progress, progress_every_s)
     times = t_grid.tolist()
     isfinite = math.isfinite
     for k in range(n):
         t = times[k]
-        rec.base_true[k] = state.base_xyyaw
-        rec.base_est[k] = est
-        rec.q[k] = state.q
-        rec.ee[k] = state.ee
-        # What the controller reads now: each source as old as its measurement delay.
-        x_read[:3] = rec.base_est[max(k - n_mb, 0)]
-        x_read[3:] = rec.q[max(k - n_mq, 0)]
+        rec.record_truth(k, state, est)
+        x_read = sensing.read(k)
         if not isfinite(float(x_read.sum())):
             raise diverged(k, f"NaN or infinity in the state estimate x = {np.round(x_read, 4).tolist()}", k + 1)
-        if policy is None:
-            policy = _solve(controller, rec, k, t, x_read.copy(), diverged)
-        elif update[k] and pending is None:
-            new = _solve(controller, rec, k, t, x_read.copy(), diverged)  # a controller may keep its x
-            wait = ticks_of(float(rec.solve_time[k]), dt) if compute_from_solve_time else lat.compute
-            pending = (k + wait, new)
-            rec.waits.append(wait)
-        if pending is not None and k >= pending[0]:
-            policy, pending = pending[1], None
+        policy = schedule.in_force(k, t, x_read)
         try:
             u = np.asarray(policy.evaluate(t, x_read), dtype=np.float64)
         except ArmstoneError as exc:
@@ -266,21 +252,98 @@ def run_layer(
             raise diverged(k, lost, k + 1)
         if k == n - 1:
             break
-        # What each subsystem holds this tick: the latest command that has reached it.
-        if n_ab == 0 and n_aq == 0:
-            u_act = u
-        else:
-            u_act = u_held
-            u_act[:3] = (rec.u[k - n_ab] if k >= n_ab else u_zero)[:3]
-            u_act[3:] = (rec.u[k - n_aq] if k >= n_aq else u_zero)[3:]
-        state = plant.step(u_act)
+        state = plant.step(actuation.held(k, u))
         rec.limit_hits += state.limit_hit
         rec.base_vel[k] = state.base_vel
         est = localisation.update(t + dt, state.base_xyyaw, state.odom_vel, dt)
-        if on_progress is not None and t + dt >= next_progress:
-            on_progress(t + dt - done_s)
-            done_s = t + dt
-            next_progress += progress_every_s
-    if on_progress is not None and t_grid[-1] > done_s:
-        on_progress(float(t_grid[-1]) - done_s)
+        progress.advanced_to(t + dt)
+    progress.finish(float(t_grid[-1]))
     return rec.trace(n, "complete")
+
+
+def _loop_meta(meta: dict[str, Any] | None, dt: float, mpc_rate_hz: float, lat: LoopLatency,
+               compute_from_solve_time: bool) -> dict[str, Any]:
+    """The trace's ``meta``: the caller's, the tick, the MPC's rate and the delays in ticks."""
+    return {**(meta or {}), "dt_s": dt, "mpc_rate_hz": mpc_rate_hz,
+            "delay_ticks": {"arm_measurement": lat.arm_measurement, "base_measurement": lat.base_measurement,
+                            "compute": "measured" if compute_from_solve_time else lat.compute,
+                            "arm_actuation": lat.arm_actuation, "base_actuation": lat.base_actuation}}
+
+
+class _Sensing:
+    """What the controller reads at a tick: the base estimate and the joints, each as old as its
+    measurement delay (``n_base``, ``n_arm`` ticks), in one array made once."""
+
+    def __init__(self, rec: _Record, n_base: int, n_arm: int) -> None:
+        self.rec, self.n_base, self.n_arm = rec, n_base, n_arm
+        self.x = np.empty(3 + rec.q.shape[1])
+
+    def read(self, k: int) -> np.ndarray:
+        self.x[:3] = self.rec.base_est[max(k - self.n_base, 0)]
+        self.x[3:] = self.rec.q[max(k - self.n_arm, 0)]
+        return self.x
+
+
+class _PolicySchedule:
+    """The policy in force and the one solved but not yet in force (a compute delay behind).
+
+    The first solve acts at once; afterwards a solve starts on an MPC tick when none is pending,
+    and comes into force ``compute`` ticks later (or its own wall time, rounded up to a tick).
+    """
+
+    def __init__(self, controller: ClosedLoopController, rec: _Record, update: np.ndarray, compute: int, dt: float,
+                 from_solve_time: bool, diverged: Callable[[int, str, int], SimulationDiverged]) -> None:
+        self.controller, self.rec, self.update, self.compute, self.dt = controller, rec, update, compute, dt
+        self.from_solve_time, self.diverged = from_solve_time, diverged
+        self.policy: Policy | None = None
+        self.pending: tuple[int, Policy] | None = None  # (tick it comes into force, policy)
+
+    def in_force(self, k: int, t: float, x_read: np.ndarray) -> Policy:
+        rec = self.rec
+        if self.policy is None:
+            self.policy = _solve(self.controller, rec, k, t, x_read.copy(), self.diverged)
+        elif self.update[k] and self.pending is None:
+            new = _solve(self.controller, rec, k, t, x_read.copy(), self.diverged)  # a controller may keep its x
+            wait = ticks_of(float(rec.solve_time[k]), self.dt) if self.from_solve_time else self.compute
+            self.pending = (k + wait, new)
+            rec.waits.append(wait)
+        if self.pending is not None and k >= self.pending[0]:
+            self.policy, self.pending = self.pending[1], None
+        return self.policy
+
+
+class _Actuation:
+    """What each subsystem holds at a tick: the latest command that has reached it, ``n_base`` and
+    ``n_arm`` ticks after it was sent (rest before the first arrives)."""
+
+    def __init__(self, rec: _Record, n_base: int, n_arm: int) -> None:
+        self.rec, self.n_base, self.n_arm = rec, n_base, n_arm
+        self.u_zero = np.zeros(rec.u.shape[1])
+        self.u_held = np.empty(rec.u.shape[1])
+
+    def held(self, k: int, u: np.ndarray) -> np.ndarray:
+        nb, na = self.n_base, self.n_arm
+        if nb == 0 and na == 0:
+            return u
+        u_act = self.u_held
+        u_act[:3] = (self.rec.u[k - nb] if k >= nb else self.u_zero)[:3]
+        u_act[3:] = (self.rec.u[k - na] if k >= na else self.u_zero)[3:]
+        return u_act
+
+
+class _Progress:
+    """Calls ``on_progress`` with the simulated seconds advanced, about every ``every_s``."""
+
+    def __init__(self, on_progress: Callable[[float], None] | None, every_s: float) -> None:
+        self.on_progress, self.every_s = on_progress, every_s
+        self.next_s, self.done_s = every_s, 0.0
+
+    def advanced_to(self, t: float) -> None:
+        if self.on_progress is not None and t >= self.next_s:
+            self.on_progress(t - self.done_s)
+            self.done_s = t
+            self.next_s += self.every_s
+
+    def finish(self, t_end: float) -> None:
+        if self.on_progress is not None and t_end > self.done_s:
+            self.on_progress(t_end - self.done_s)
