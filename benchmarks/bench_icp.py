@@ -84,7 +84,8 @@ def bench_layer(layer, repeats: int) -> None:
         icp_init="time_matched", icp_max_correspondence_m=0.01, icp_max_iterations=50, icp_relative_fitness=1e-7,
         icp_relative_rmse=1e-7, icp_target_spacing_m=5e-4, base_path_spacing_m=0.005, min_step_m=1e-6,
         base_min_speed_mps=1e-4, base_turn_quantile=0.9, region_frame="world", bead_width_m=0.006,
-        spacing_min_ds_m=0.03, spacing_search_radius_m=0.02, spacing_nominal_tolerance=0.2, spacing_window=8)
+        spacing_min_ds_m=0.03, spacing_search_radius_m=0.02, spacing_nominal_tolerance=0.2, spacing_window=8,
+        time_shift_max_s=0.5, time_shift_step_s=0.01)
     design = ReferencePath(layer.xyz_m, layer.s_m, layer.extruding)
     evaluate_layer(design, exe, params)
     times = []

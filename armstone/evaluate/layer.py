@@ -18,7 +18,7 @@ from armstone.evaluate.base import base_metrics, base_tracking, path_deviation
 from armstone.evaluate.icp import IcpAlignment, align_path_icp
 from armstone.evaluate.orientation import roll_pitch_errors, tilt_error
 from armstone.evaluate.print_quality import LineSpacing, line_spacing
-from armstone.evaluate.timematch import monotone_support, resample_at, stats_mm, translation_errors
+from armstone.evaluate.timematch import best_time_shift, monotone_support, resample_at, stats_mm, translation_errors
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,8 @@ class EvaluationParams:
     spacing_search_radius_m: float
     spacing_nominal_tolerance: float
     spacing_window: int
+    time_shift_max_s: float
+    time_shift_step_s: float
 
 
 @dataclass(frozen=True)
@@ -214,6 +216,10 @@ def evaluate_layer(ref: ReferencePath, exe: ExecutedLayer, params: EvaluationPar
         "ee_cross_mean_mm": float(1e3 * np.nanmean(err.cross)) if np.isfinite(err.cross).any() else float("nan"),
         "ee_vertical_mean_mm": float(1e3 * err.vertical.mean()) if err.vertical.size else float("nan"),
     }
+    shift = best_time_shift(exe.t_s, ee_ref[:, :3], ee_true[:, :3], on,
+                            params.time_shift_max_s, params.time_shift_step_s)
+    m |= {"ee_shift_mean_mm": float(1e3 * shift.norm.mean()) if shift.norm.size else nan,
+          "ee_shift_s": shift.shift_s}
     roll, pitch = roll_pitch_errors(ee_ref[on, 3:], ee_true[on, 3:]) if on.any() else (np.zeros(0), np.zeros(0))
     tilt = tilt_error(ee_ref[on, 3:], ee_true[on, 3:]) if on.any() else np.zeros(0)
     m |= {

@@ -15,6 +15,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from armstone.evaluate.stats import MeanInterval, at_least, at_most, mean_interval, within
+
 PAPER_FILE = Path(__file__).with_name("paper_table1.json")
 
 
@@ -42,6 +44,8 @@ class MeasuredLayer:
         From the simulation's config (``hybrid``, ``external``...).
     metrics : dict
         The layer's metrics (``ee_mean_mm``, ``icp_mm``, ...).
+    seed : int or None
+        The simulation's seed: claims pair modes by seed (None: unknown, one group).
     """
 
     run: str
@@ -49,6 +53,7 @@ class MeasuredLayer:
     mode: str
     localisation: str
     metrics: Mapping[str, float]
+    seed: int | None = None
 
     def get(self, key: str) -> float:
         v = self.metrics.get(key)
@@ -77,8 +82,8 @@ def table1_comparison(rows: Iterable[MeasuredLayer], ref: Mapping[str, Any] | No
     Returns
     -------
     list of dict
-        Per measured row: ``run, layer, mode, localisation``, measured ``icp_mm, mean_mm,
-        std_mm, max_mm``, and when the paper has the row ``paper_<col>`` and ``diff_pct_<col>``
+        Per measured row: ``run, layer, mode, localisation, seed``, measured ``icp_mm, mean_mm,
+        std_mm, max_mm``, the best-time-shift mean ``shift_mm`` at offset ``shift_s``, and when the paper has the row ``paper_<col>`` and ``diff_pct_<col>``
         (measured minus paper, in percent of the paper's value).
     """
     ref = paper_reference() if ref is None else ref
@@ -88,6 +93,7 @@ def table1_comparison(rows: Iterable[MeasuredLayer], ref: Mapping[str, Any] | No
             "run": r.run, "layer": r.layer, "mode": r.mode, "localisation": r.localisation,
             "icp_mm": r.get("icp_mm"), "mean_mm": r.get("ee_mean_mm"),
             "std_mm": r.get("ee_std_mm"), "max_mm": r.get("ee_max_mm"),
+            "shift_mm": r.get("ee_shift_mean_mm"), "shift_s": r.get("ee_shift_s"), "seed": r.seed,
         }
         p = paper_row(r.layer, r.mode, r.localisation, ref)
         if p is not None:
@@ -98,12 +104,12 @@ def table1_comparison(rows: Iterable[MeasuredLayer], ref: Mapping[str, Any] | No
     return out
 
 
-Status = Literal["holds", "does not hold", "not tested"]
+Status = Literal["holds", "does not hold", "inconclusive", "not tested"]
 
 
 @dataclass(frozen=True)
 class Finding:
-    """One of the paper's claims checked on this run."""
+    """One of the paper's claims checked on this run (see :mod:`armstone.evaluate.stats`)."""
 
     id: str
     text: str
@@ -113,90 +119,117 @@ class Finding:
     numbers: dict[str, float] = field(default_factory=dict)
 
 
-def _paired(rows: Sequence[MeasuredLayer], mode_a: str, mode_b: str) -> list[tuple[MeasuredLayer, MeasuredLayer]]:
-    """Rows of two modes on the same layer and localisation."""
-    a = [r for r in rows if r.mode == mode_a]
-    b = [r for r in rows if r.mode == mode_b]
-    pairs = []
-    for ra in a:
-        for rb in b:
-            if ra.layer == rb.layer and ra.localisation == rb.localisation:
-                pairs.append((ra, rb))
-    return pairs
+def _by_seed(rows: Sequence[MeasuredLayer]) -> dict[int | None, list[MeasuredLayer]]:
+    out: dict[int | None, list[MeasuredLayer]] = {}
+    for r in rows:
+        out.setdefault(r.seed, []).append(r)
+    return dict(sorted(out.items(), key=lambda kv: (kv[0] is None, kv[0] if kv[0] is not None else 0)))
+
+
+def _cell(rows: Sequence[MeasuredLayer], mode: str, key: str) -> dict[tuple[int, str], float]:
+    """``(layer, localisation) -> value`` of one mode (duplicates averaged), finite values only."""
+    acc: dict[tuple[int, str], list[float]] = {}
+    for r in rows:
+        if r.mode == mode and np.isfinite(r.get(key)):
+            acc.setdefault((r.layer, r.localisation), []).append(r.get(key))
+    return {k: float(np.mean(v)) for k, v in acc.items()}
+
+
+def _finding(claim: Mapping[str, Any], status: Status, detail: str, iv: MeanInterval | None = None,
+             **numbers: float) -> Finding:
+    nums = dict(numbers)
+    if iv is not None:
+        nums |= {"n_seeds": float(iv.n), "mean": iv.mean, "lo": iv.lo, "hi": iv.hi}
+    return Finding(claim["id"], claim["text"], claim["source"], status, detail, nums)
+
+
+def _seeds_text(per_seed: Mapping[int | None, float], scale: float, unit: str) -> str:
+    return ", ".join(f"seed {'?' if s is None else s}: {scale * v:.2f} {unit}".rstrip() for s, v in per_seed.items())
 
 
 def _claim_hybrid(rows, claim) -> Finding:
-    pairs = [(h, q) for h, q in _paired(rows, "hybrid", "quadratic")
-             if np.isfinite(h.get("ee_mean_mm")) and np.isfinite(q.get("ee_mean_mm"))]
-    if not pairs:
-        return Finding(claim["id"], claim["text"], claim["source"], "not tested",
-                       "This run has no layer simulated in both hybrid and quadratic mode.")
-    worse = [(h, q) for h, q in pairs if h.get("ee_mean_mm") > q.get("ee_mean_mm")]
-    parts = [f"L{h.layer}: hybrid {h.get('ee_mean_mm'):.2f} mm vs quadratic {q.get('ee_mean_mm'):.2f} mm" for h, q in pairs]
-    return Finding(claim["id"], claim["text"], claim["source"], "does not hold" if worse else "holds",
-                   "; ".join(parts) + ".")
+    band = float(claim["band_mm"])
+    per_seed: dict[int | None, float] = {}
+    layers: set[int] = set()
+    for seed, rs in _by_seed(rows).items():
+        h, q = _cell(rs, "hybrid", "ee_mean_mm"), _cell(rs, "quadratic", "ee_mean_mm")
+        common = sorted(set(h) & set(q))
+        if common:
+            per_seed[seed] = float(np.mean([h[k] - q[k] for k in common]))
+            layers |= {k[0] for k in common}
+    if not per_seed:
+        return _finding(claim, "not tested", "This run has no layer simulated in both hybrid and quadratic mode.")
+    iv = mean_interval(per_seed.values())
+    status = at_most(iv, band)
+    detail = (f"Hybrid minus quadratic mean EE error, paired by seed and layer (L{', L'.join(map(str, sorted(layers)))}), "
+              f"averaged over the layers per seed: {iv.text('mm')}; {_seeds_text(per_seed, 1.0, 'mm')}. "
+              f"Holds when the interval lies at or below +{band:g} mm ({claim['band_source']})")
+    return _finding(claim, status, detail, iv, band_mm=band)
 
 
 def _claim_barrier(rows, claim) -> Finding:
     key = "base_lag_turns_mean_m"
-    others = ("quadratic", "hybrid")
-    parts, fails, tested = [], 0, 0
-    for b in (r for r in rows if r.mode == "barrier" and np.isfinite(r.get(key))):
-        rivals = [o for mode in others for o in rows
-                  if o.mode == mode and o.layer == b.layer and o.localisation == b.localisation and np.isfinite(o.get(key))]
-        if not rivals:
-            continue
-        tested += 1
-        top = max(rivals, key=lambda o: o.get(key))
-        if not b.get(key) > top.get(key):
-            fails += 1
-        parts.append(f"L{b.layer}: barrier lags {1e3 * b.get(key):.1f} mm on turns vs "
-                     + ", ".join(f"{o.mode} {1e3 * o.get(key):.1f} mm" for o in rivals))
-    if not tested:
-        return Finding(claim["id"], claim["text"], claim["source"], "not tested",
-                       "This run has no barrier-only layer next to another mode on the same layer.")
-    return Finding(claim["id"], claim["text"], claim["source"], "does not hold" if fails else "holds",
-                   "; ".join(parts) + ".")
+    band_m = 1e-3 * float(claim["band_mm"])
+    per_seed: dict[int | None, float] = {}
+    for seed, rs in _by_seed(rows).items():
+        b = _cell(rs, "barrier", key)
+        rivals = [_cell(rs, m, key) for m in ("quadratic", "hybrid")]
+        diffs = [b[k] - max(r[k] for r in rivals if k in r) for k in sorted(b) if any(k in r for r in rivals)]
+        if diffs:
+            per_seed[seed] = float(np.mean(diffs))
+    if not per_seed:
+        return _finding(claim, "not tested", "This run has no barrier-only layer next to another mode on the same layer.")
+    iv = mean_interval(per_seed.values())
+    status = at_least(iv, band_m)
+    detail = (f"Barrier-only base lag on turns minus the larger of the other modes', paired by seed and layer, "
+              f"averaged over the layers per seed: {iv.text('mm', 1e3, 1)}; {_seeds_text(per_seed, 1e3, 'mm')}. "
+              f"Holds when the interval lies at or above +{1e3 * band_m:g} mm ({claim['band_source']})")
+    return _finding(claim, status, detail, iv, band_m=band_m)
 
 
 def _claim_icp(rows, claim) -> Finding:
-    ratios = [(r, r.get("icp_mm") / r.get("ee_mean_mm")) for r in rows
-              if np.isfinite(r.get("icp_mm")) and r.get("ee_mean_mm") > 0]
-    if not ratios:
-        return Finding(claim["id"], claim["text"], claim["source"], "not tested", "No layer has an ICP error.")
-    med = float(np.median([q for _, q in ratios]))
+    per_seed: dict[int | None, float] = {}
+    for seed, rs in _by_seed(rows).items():
+        q = [r.get("icp_mm") / r.get("ee_mean_mm") for r in rs if np.isfinite(r.get("icp_mm")) and r.get("ee_mean_mm") > 0]
+        if q:
+            per_seed[seed] = float(np.median(q))
+    if not per_seed:
+        return _finding(claim, "not tested", "No layer has an ICP error.")
     limit = float(claim["ratio_max"])
-    detail = (f"Median ICP / mean ratio {med:.2f} over {len(ratios)} layer(s) (range {min(q for _, q in ratios):.2f}"
-              f" to {max(q for _, q in ratios):.2f}); threshold {limit:.2f} ({claim['ratio_source']})")
-    return Finding(claim["id"], claim["text"], claim["source"], "holds" if med <= limit else "does not hold",
-                   detail, {"median_ratio": med, "ratio_max": limit})
+    iv = mean_interval(per_seed.values())
+    detail = (f"Median over layers of ICP / time-matched mean, per seed: {iv.text()}; {_seeds_text(per_seed, 1.0, '')}. "
+              f"Holds when the interval lies at or below {limit:.2f} ({claim['ratio_source']})")
+    return _finding(claim, at_most(iv, limit), detail, iv, ratio_max=limit)
 
 
 def _claim_slam(rows, claim, ref) -> Finding:
     bound_mm = 1e3 * float(ref["slam_ee_bound_m"]["value"])
-    slam = [r for r in rows if r.localisation == "slam" and np.isfinite(r.get("ee_max_mm"))]
-    if not slam:
-        return Finding(claim["id"], claim["text"], claim["source"], "not tested", "This run has no SLAM-localised layer.")
-    worst = max(slam, key=lambda r: r.get("ee_max_mm"))
-    return Finding(claim["id"], claim["text"], claim["source"],
-                   "holds" if worst.get("ee_max_mm") <= bound_mm else "does not hold",
-                   f"Largest EE error with SLAM: {worst.get('ee_max_mm'):.1f} mm (L{worst.layer}, {worst.run}); "
-                   f"bound {bound_mm:.0f} mm.", {"max_mm": worst.get("ee_max_mm"), "bound_mm": bound_mm})
+    per_seed = {seed: max(r.get("ee_max_mm") for r in slam) for seed, rs in _by_seed(rows).items()
+                if (slam := [r for r in rs if r.localisation == "slam" and np.isfinite(r.get("ee_max_mm"))])}
+    if not per_seed:
+        return _finding(claim, "not tested", "This run has no SLAM-localised layer.")
+    iv = mean_interval(per_seed.values())
+    detail = (f"Largest EE error with SLAM, per seed: {iv.text('mm', 1.0, 1)}; {_seeds_text(per_seed, 1.0, 'mm')}. "
+              f"Holds when the interval lies at or below the paper's {bound_mm:.0f} mm")
+    return _finding(claim, at_most(iv, bound_mm), detail, iv, bound_mm=bound_mm)
 
 
 def _claim_roll_pitch(rows, claim, ref) -> Finding:
-    vals = [0.5 * (r.get("roll_mean_rad") + r.get("pitch_mean_rad")) for r in rows
-            if np.isfinite(r.get("roll_mean_rad")) and np.isfinite(r.get("pitch_mean_rad"))]
-    if not vals:
-        return Finding(claim["id"], claim["text"], claim["source"], "not tested", "No orientation was recorded.")
+    per_seed: dict[int | None, float] = {}
+    for seed, rs in _by_seed(rows).items():
+        vals = [0.5 * (r.get("roll_mean_rad") + r.get("pitch_mean_rad")) for r in rs
+                if np.isfinite(r.get("roll_mean_rad")) and np.isfinite(r.get("pitch_mean_rad"))]
+        if vals:
+            per_seed[seed] = float(np.mean(vals))
+    if not per_seed:
+        return _finding(claim, "not tested", "No orientation was recorded.")
     paper = float(ref["roll_pitch_mean_rad"]["value"])
-    got = float(np.mean(vals))
     f = float(claim["tolerance_factor"])
-    ok = paper / f <= got <= paper * f
-    return Finding(claim["id"], claim["text"], claim["source"], "holds" if ok else "does not hold",
-                   f"Mean roll/pitch error {got:.4f} rad against the paper's about {paper:.2f} rad "
-                   f"({got / paper:.2f} times; tolerance a factor of {f:g}: {claim['tolerance_source']})",
-                   {"measured_rad": got, "paper_rad": paper})
+    iv = mean_interval(per_seed.values())
+    detail = (f"Mean roll/pitch error per seed: {iv.text('mrad', 1e3, 1)}; {_seeds_text(per_seed, 1e3, 'mrad')}; "
+              f"the paper's about {paper:.2f} rad. Holds when the interval lies within {1e3 * paper / f:.0f} to "
+              f"{1e3 * paper * f:.0f} mrad (a factor of {f:g}: {claim['tolerance_source']})")
+    return _finding(claim, within(iv, paper / f, paper * f), detail, iv, measured_rad=iv.mean, paper_rad=paper)
 
 
 def check_claims(rows: Sequence[MeasuredLayer], ref: Mapping[str, Any] | None = None) -> list[Finding]:

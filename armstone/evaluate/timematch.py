@@ -162,3 +162,79 @@ def stats_mm(err_m: np.ndarray, prefix: str) -> dict[str, float]:
         f"{prefix}_max_mm": float(1e3 * e.max()),
         f"{prefix}_p95_mm": float(1e3 * np.percentile(e, 95)),
     }
+
+
+@dataclass(frozen=True)
+class BestShift:
+    """The time-matched error after the time offset that minimises its mean.
+
+    Attributes
+    ----------
+    shift_s : float
+        Offset ``tau`` of the best match: ``p_true(t)`` is compared with ``p_ref(t - tau)``, so a
+        positive value means the executed path runs ``tau`` behind its reference (or its clock does).
+    norm : ndarray, shape (k,)
+        ``||p_true(t) - p_ref(t - tau)||`` at the selected samples whose ``t - tau`` lies inside
+        the recording, m.
+    """
+
+    shift_s: float
+    norm: np.ndarray
+
+
+def _shifted_errors(t: np.ndarray, ref: np.ndarray, true: np.ndarray, sel: np.ndarray, tau: float) -> np.ndarray:
+    q = t[sel] - tau
+    inside = (q >= t[0]) & (q <= t[-1])
+    return np.linalg.norm(true[sel][inside] - resample_at(q[inside], t, ref), axis=1)
+
+
+def best_time_shift(t_s: np.ndarray, p_ref: np.ndarray, p_true: np.ndarray, selected: np.ndarray,
+                    max_shift_s: float, step_s: float) -> BestShift:
+    """Search the time offset between reference and executed path that minimises the mean error.
+
+    A grid of offsets in ``[-max_shift_s, max_shift_s]`` at ``step_s``, then a bounded scalar
+    search between the grid neighbours of the best one. This tells a synchronisation offset (the
+    error drops to the tracking error once shifted) from tracking error (it does not drop).
+
+    Parameters
+    ----------
+    t_s : array-like, shape (n,)
+        Sample times, s (made strictly increasing by keeping the first of repeated stamps).
+    p_ref, p_true : array-like, shape (n, 3)
+        Reference and true positions at those times, m.
+    selected : array-like of bool, shape (n,)
+        Samples whose error counts (while extruding).
+    max_shift_s, step_s : float
+        Search half-width and grid step, s (``step_s > 0``, ``max_shift_s >= 0``).
+
+    Returns
+    -------
+    BestShift
+        ``shift_s`` NaN and an empty ``norm`` when nothing is selected.
+    """
+    if step_s <= 0 or max_shift_s < 0:
+        raise ValueError(f"need step_s > 0 and max_shift_s >= 0, got {step_s}, {max_shift_s}")
+    t = np.asarray(t_s, dtype=np.float64)
+    ref, true = _as_points(p_ref, "p_ref"), _as_points(p_true, "p_true")
+    sel = np.asarray(selected, dtype=bool)
+    keep = monotone_support(t)
+    t, ref, true, sel = t[keep], ref[keep], true[keep], sel[keep]
+    if not sel.any() or t.size < 2:
+        return BestShift(float("nan"), np.zeros(0))
+
+    def cost(tau: float) -> float:
+        e = _shifted_errors(t, ref, true, sel, tau)
+        return float(e.mean()) if e.size else float("inf")
+
+    grid = np.arange(-max_shift_s, max_shift_s + 0.5 * step_s, step_s) if max_shift_s > 0 else np.zeros(1)
+    costs = np.array([cost(float(tau)) for tau in grid])
+    k = int(np.argmin(costs))
+    best = float(grid[k])
+    if grid.size > 1:
+        from scipy.optimize import minimize_scalar
+
+        lo, hi = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
+        res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-4})
+        if res.success and float(res.fun) < costs[k]:
+            best = float(res.x)
+    return BestShift(best, _shifted_errors(t, ref, true, sel, best))

@@ -21,7 +21,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
-from armstone.pipeline.units import Hertz, Metres, MetresPerSecond
+from armstone.pipeline.units import Hertz, Metres, MetresPerSecond, Seconds
 
 
 class IcpConfig(StageConfig):
@@ -71,6 +71,11 @@ class EvaluateConfig(StageConfig):
                                       "this quantile are 'turns' (chosen here: the fastest-turning tenth, Fig. 5a)")
     region_frame: Literal["auto", "world", "reference"] = Field(
         "auto", description="axes of r_x, r_y: 'auto' takes the simulation's mpc.region_frame (world if absent)")
+    time_shift_max_s: Seconds = Field(0.5, ge=0, description="the 'best time shift' error searches offsets between "
+                                      "reference and executed path within +- this, s (chosen here: about twice "
+                                      "the 0.2-0.27 s the paper's mean-minus-ICP gap suggests at 3 cm/s)")
+    time_shift_step_s: Seconds = Field(0.01, gt=0, description="grid step of that search before a bounded scalar "
+                                       "refinement, s (chosen here: the simulator's 100 Hz recording)")
     registration_radius_m: Metres = Field(0.01, gt=0, description="layer registration pairs design samples closer "
                                           "than this in plan, m (chosen here: the 1 cm line spacing)")
     base_path_spacing_m: Metres = Field(0.005, gt=0, description="the planned base path is densified to this to "
@@ -231,6 +236,7 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         base_turn_quantile=cfg.base_turn_quantile, region_frame=frame, bead_width_m=task.bead_width_m,
         spacing_min_ds_m=cfg.spacing.min_ds_m, spacing_search_radius_m=cfg.spacing.search_radius_m,
         spacing_nominal_tolerance=cfg.spacing.nominal_tolerance, spacing_window=cfg.spacing.window,
+        time_shift_max_s=cfg.time_shift_max_s, time_shift_step_s=cfg.time_shift_step_s,
     )
     statuses: dict[int, dict[str, Any]] = {}
     extra: dict[int, dict[str, Any]] = {}

@@ -55,9 +55,15 @@ class ReportResult:
 
 
 def measured_rows(runs: Sequence[RunView]) -> list[MeasuredLayer]:
-    """One :class:`MeasuredLayer` per run and layer (layers from 1)."""
-    return [MeasuredLayer(r.label, lv.number, r.mode, r.localisation, lv.metrics)
-            for r in runs for lv in r.layers.values()]
+    """One :class:`MeasuredLayer` per run and layer (layers from 1), with its simulation's seed."""
+    out = []
+    for r in runs:
+        seeds = {k: c.get("seed") for k, c in zip(r.sim_keys, r.sim_configs)}
+        for lv in r.layers.values():
+            seed = seeds.get(lv.sim_key) if lv.sim_key is not None else None
+            out.append(MeasuredLayer(r.label, lv.number, r.mode, r.localisation, lv.metrics,
+                                     int(seed) if isinstance(seed, int) else None))
+    return out
 
 
 def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Sequence[UpstreamView],
@@ -187,6 +193,7 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
         "figures": float(len(figs)),
         "claims_hold": float(status.count("holds")),
         "claims_fail": float(status.count("does not hold")),
+        "claims_inconclusive": float(status.count("inconclusive")),
         "claims_not_tested": float(status.count("not tested")),
         "paper_disagreements": float(n_disagree),
     }

@@ -22,7 +22,7 @@ pre { background: #f7f7f7; padding: 0.6em; overflow-x: auto; }
 figure { margin: 1.2em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.85em; color: #444; margin-top: 0.3em; }
 .status-holds { color: #1a7f37; font-weight: bold; } .status-does-not-hold { color: #c62828; font-weight: bold; }
-.status-not-tested { color: #777; font-weight: bold; }
+.status-not-tested { color: #777; font-weight: bold; } .status-inconclusive { color: #b26a00; font-weight: bold; }
 .note { background: #fff8e1; border-left: 4px solid #f0b400; padding: 0.5em 0.8em; }
 details { margin: 0.4em 0; } summary { cursor: pointer; }
 """

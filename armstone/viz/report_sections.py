@@ -8,7 +8,7 @@ from typing import Any
 from armstone.viz.report_data import RunView, TaskView, UpstreamView
 from armstone.viz.report_html import config_block, esc, fmt, short, table
 
-_COLUMNS = (("icp_mm", "ICP"), ("mean_mm", "mean"), ("std_mm", "std"), ("max_mm", "max"))
+_COLUMNS = (("icp_mm", "ICP"), ("shift_mm", "best time shift"), ("mean_mm", "mean"), ("std_mm", "std"), ("max_mm", "max"))
 
 
 def runs_section(runs: Sequence[RunView], task: TaskView | None) -> str:
@@ -66,7 +66,9 @@ def table1_section(rows: Sequence[Mapping[str, Any]], keys: Mapping[tuple[str, i
     return ("<h2>Table I: end-effector error, simulated beside the paper</h2>"
             "<p>ICP: mean distance after point-to-point ICP of the executed path onto the design "
             "(open3d; started from the closed-form fit of the time-paired samples, nearest-neighbour matches "
-            "after that; see <code>armstone.evaluate.icp</code>). Mean (std) and max: the error "
+            "after that; see <code>armstone.evaluate.icp</code>). Best time shift: the time-matched mean error "
+            "after shifting the reference in time by the offset that minimises it (no paper counterpart; a "
+            "synchronisation offset shows as a shift error well below the mean). Mean (std) and max: the error "
             "||p_ref(t) - p_true(t)|| at the same instant, over every simulated sample while extruding. "
             "The paper's rows are hardware runs localised by OptiTrack; rows of other localisations have no "
             f"counterpart. Differences beyond &plusmn;{threshold_pct:g} % are shaded red.</p>"

@@ -272,8 +272,11 @@ def test_the_report_joins_runs_by_label_and_shows_every_figure(compare):
     assert hybrid_l1["mean_mm"] == pytest.approx(evals[1].metrics["layer0.ee_mean_mm"])
     assert hybrid_l1["paper_mean_mm"] == 6.75
     finding = {f["id"]: f for f in doc["findings"]}
-    # the stand-in hybrid lags less than the quadratic one, so the claim must hold on every layer
-    assert finding["hybrid_not_worse"]["status"] == "holds"
+    # the stand-in hybrid lags less than the quadratic one on every layer, but one seed gives no
+    # spread over seeds: the difference is stated, the verdict waits for more seeds
+    hyb = finding["hybrid_not_worse"]
+    assert hyb["status"] == "inconclusive" and "one seed" in hyb["detail"]
+    assert hyb["numbers"]["n_seeds"] == 1 and hyb["numbers"]["mean"] < 0
     assert finding["slam_bounded"]["status"] == "not tested"
     assert rep.metrics["runs"] == 2.0
 
@@ -297,4 +300,6 @@ def test_a_localisation_comparison_is_coloured_and_bounded_as_fig9(store, task):
     html = rep.read_text("report.html")
     assert "0.1 m SLAM bound" in html
     assert [r["localisation"] for r in rep.load_json("report.json")["runs"]] == ["external", "odometry", "slam"]
-    assert {f["id"]: f for f in rep.load_json("report.json")["findings"]}["slam_bounded"]["status"] == "holds"
+    slam = {f["id"]: f for f in rep.load_json("report.json")["findings"]}["slam_bounded"]
+    assert slam["status"] == "inconclusive" and slam["numbers"]["n_seeds"] == 1  # one seed: no interval
+    assert slam["numbers"]["mean"] < slam["numbers"]["bound_mm"]

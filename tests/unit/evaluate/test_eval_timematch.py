@@ -59,3 +59,29 @@ def test_stats_mm_of_a_known_series():
     assert s["ee_max_mm"] == pytest.approx(3.0)
     assert s["ee_std_mm"] == pytest.approx(np.std([1.0, 3.0, 2.0]))
     assert np.isnan(stats_mm(np.array([]), "x")["x_mean_mm"])
+
+
+def test_best_time_shift_finds_a_synchronisation_offset_and_leaves_tracking_error():
+    from armstone.evaluate.timematch import best_time_shift
+
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 30.0, 0.01)
+
+    def path(tt):  # a 3 cm/s wiggle, like a print
+        return np.column_stack([0.03 * tt, 0.05 * np.sin(0.4 * tt), np.full_like(tt, 0.1)])
+
+    ref = path(t)
+    lag = 0.23
+    true = path(t - lag) + rng.normal(0.0, 2e-4, size=ref.shape)
+    on = (t > 2.0) & (t < 28.0)
+    got = best_time_shift(t, ref, true, on, max_shift_s=0.5, step_s=0.01)
+    assert got.shift_s == pytest.approx(lag, abs=0.005)
+    matched = np.linalg.norm(true[on] - ref[on], axis=1).mean()
+    assert matched > 5e-3  # the lag costs ~7 mm at 3 cm/s
+    assert got.norm.mean() < 4e-4  # what is left is the noise
+    # an offset outside the search range is not found, and no shift is needed for no lag
+    assert best_time_shift(t, ref, ref, on, 0.1, 0.01).shift_s == pytest.approx(0.0, abs=1e-3)
+    assert best_time_shift(t, ref, true, on, 0.1, 0.01).shift_s == pytest.approx(0.1, abs=1e-3)
+    assert np.isnan(best_time_shift(t, ref, true, np.zeros_like(on), 0.5, 0.01).shift_s)
+    with pytest.raises(ValueError):
+        best_time_shift(t, ref, true, on, 0.5, 0.0)

@@ -57,8 +57,10 @@ def test_findings_are_stated_with_their_status(built):
     _, res = built
     html = res.html.read_text()
     assert "hybrid formulation" in html
-    assert res.metrics["claims_hold"] + res.metrics["claims_fail"] + res.metrics["claims_not_tested"] == 5
-    assert res.metrics["claims_not_tested"] >= 2  # no barrier run, no SLAM run
+    m = res.metrics
+    assert m["claims_hold"] + m["claims_fail"] + m["claims_inconclusive"] + m["claims_not_tested"] == 5
+    assert m["claims_not_tested"] >= 2  # no barrier run, no SLAM run
+    assert "best time shift" in html
 
 
 def test_every_artifact_key_is_printed_in_full(built, views):
