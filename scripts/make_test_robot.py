@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/make_test_robot.py
 
-Reads configs/robot/armstone.yaml and writes robot.urdf, meshes/, collisions.json and robot.json
+Reads configs/robot/armstone-legacy.yaml and writes robot.urdf, meshes/, collisions.json and robot.json
 with the same code the ``robot`` stage runs (armstone.robot.assemble_robot).
 """
 
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> int:
     from armstone.robot.assemble import assemble_robot
 
-    cfg_path = ROOT / "configs" / "robot" / "armstone.yaml"
+    cfg_path = ROOT / "configs" / "robot" / "armstone-legacy.yaml"
     out = ROOT / "tests" / "data" / "armstone_robot"
     if out.exists():
         shutil.rmtree(out)

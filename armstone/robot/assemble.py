@@ -11,7 +11,9 @@ The description is a plain mapping (the ``robot`` stage passes its validated con
     (rad, rad/s; default: the URDF's limits), ``q_home`` (rad).
 ``base``
     ``link`` (name of the base link), ``size_m`` ``[length, width, height]``, ``mass_kg``,
-    ``v_max_mps`` ``[vx, vy]``, ``omega_max_radps``.
+    ``v_max_mps`` ``[vx, vy]``, ``omega_max_radps``, optional ``body_x_m`` ``[x_min, x_max]`` (the
+    collision body's extent along x when the arm stands in a bay in front of it; default: the
+    whole length).
 ``mount``
     ``xyz_m``, ``rpy_rad``: pose of the arm's root link in the base frame (``base2arm``).
 ``tool``
@@ -243,8 +245,14 @@ def assemble_robot(spec: Mapping[str, Any], out_dir: str | Path, *, config_dir: 
     for link in tree.subtree_links(arm_base):
         for mesh in tree.links[link].iter("mesh"):
             resolve_mesh(mesh.get("filename", ""), src_path, package_dirs)  # fail before writing
+    body_x = base.get("body_x_m")
+    if body_x is not None:
+        body_x = (float(body_x[0]), float(body_x[1]))
+        if not -0.5 * size[0] <= body_x[0] < body_x[1] <= 0.5 * size[0]:
+            raise InputError(f"base.body_x_m must be [x_min, x_max] with -{0.5 * size[0]:g} <= x_min < x_max <= "
+                             f"{0.5 * size[0]:g} (within base.size_m's length), got {list(body_x)}", key="base.body_x_m")
     check_mount(tree, src_path, arm_base, chain, package_dirs, base2arm, size,
-                float(coll.get("mount_tolerance_m", 0.005)))
+                float(coll.get("mount_tolerance_m", 0.005)), body_x)
 
     # ---------------------------------------------------------------- the new tree
     robot = ET.Element("robot", name=str(spec.get("name", "robot")))
@@ -256,9 +264,13 @@ def assemble_robot(spec: Mapping[str, Any], out_dir: str | Path, *, config_dir: 
     mass = float(base["mass_kg"])
     if mass <= 0:
         raise InputError("the base needs a positive mass (pybullet's floating root needs one)", key="base.mass_kg")
+    body = size.copy()
     centre = [0.0, 0.0, 0.5 * size[2]]
-    _add_inertial(base_el, mass, centre, _box_inertia(mass, size))
-    box = ET.Element("box", size=_fmt(size))
+    if body_x is not None:
+        body[0] = body_x[1] - body_x[0]
+        centre[0] = 0.5 * (body_x[0] + body_x[1])
+    _add_inertial(base_el, mass, centre, _box_inertia(mass, body))
+    box = ET.Element("box", size=_fmt(body))
     _add_shape(base_el, "visual", centre, box, "armstone_base")
     _add_shape(base_el, "collision", centre, box, None)
 
@@ -314,6 +326,7 @@ def assemble_robot(spec: Mapping[str, Any], out_dir: str | Path, *, config_dir: 
         name=str(spec.get("name", "robot")),
         base_link=base_link,
         base_size_m=size,
+        base_body_x_m=None if body_x is None else np.asarray(body_x, float),
         base_mass_kg=mass,
         base2arm=base2arm,
         arm_base_link=arm_base,

@@ -77,11 +77,13 @@ def check_mount(
     base2arm: np.ndarray,
     base_size_m: np.ndarray,
     tolerance_m: float,
+    body_x_m: tuple[float, float] | None = None,
 ) -> None:
     """Refuse a mount that sinks the arm's root link (or its first moving link) into the base box.
 
     The first moving link is swept through 24 angles of its joint. A point counts as inside when it
-    is deeper than ``tolerance_m`` in the box ``[-L/2, L/2] x [-W/2, W/2] x [0, H]``.
+    is deeper than ``tolerance_m`` in the box ``[-L/2, L/2] x [-W/2, W/2] x [0, H]`` (along x
+    ``body_x_m`` instead when given: the collision body of a base whose arm stands in a front bay).
 
     Raises
     ------
@@ -91,8 +93,9 @@ def check_mount(
     from armstone.robot.rotations import matrix_from_axis_angle
 
     half = 0.5 * np.asarray(base_size_m, float)
-    lo = np.array([-half[0], -half[1], 0.0]) + tolerance_m
-    hi = np.array([half[0], half[1], 2 * half[2]]) - tolerance_m
+    x0, x1 = (-half[0], half[0]) if body_x_m is None else (float(body_x_m[0]), float(body_x_m[1]))
+    lo = np.array([x0, -half[1], 0.0]) + tolerance_m
+    hi = np.array([x1, half[1], 2 * half[2]]) - tolerance_m
     checks: list[tuple[str, np.ndarray]] = []
     root_pts = collision_points(tree.links[arm_base_link], urdf_path, package_dirs)
     checks.append((arm_base_link, root_pts @ base2arm[:3, :3].T + base2arm[:3, 3]))

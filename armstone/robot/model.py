@@ -40,7 +40,9 @@ class RobotModel:
     base_link : str
         Root link of the URDF: the mobile base (a box).
     base_size_m : ndarray, shape (3,)
-        Base collision box ``[length x, width y, height z]``; it spans ``z in [0, height]``.
+        Base outline ``[length x, width y, height z]`` centred on the base frame; it spans
+        ``z in [0, height]``. It is the planner's footprint, and the collision box unless
+        ``base_body_x_m`` shortens it.
     base_mass_kg : float
         Mass of the base link.
     base2arm : ndarray, shape (4, 4)
@@ -68,6 +70,9 @@ class RobotModel:
     collision_pairs : list of (str, str)
         Link pairs checked for self-collision (the non-adjacent ones that are not always in contact);
         also written as ``collisions.json`` beside the URDF, which placo reads by itself.
+    base_body_x_m : ndarray, shape (2,), or None
+        ``[x_min, x_max]`` of the base's collision body along base x, when the arm stands in a bay
+        in front of it (width and height stay ``base_size_m``'s); None: the whole outline.
     """
 
     urdf_path: Path
@@ -89,6 +94,7 @@ class RobotModel:
     base_v_max_mps: np.ndarray
     base_omega_max_radps: float
     collision_pairs: list[tuple[str, str]] = field(default_factory=list)
+    base_body_x_m: np.ndarray | None = None
 
     # ------------------------------------------------------------------ geometry helpers
     @property
@@ -105,10 +111,19 @@ class RobotModel:
         hx, hy = 0.5 * self.base_size_m[0], 0.5 * self.base_size_m[1]
         return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
 
+    def base_body_size_m(self) -> np.ndarray:
+        """Size of the base's collision box ``[length, width, height]``. Shape (3,), metres."""
+        size = np.asarray(self.base_size_m, float).copy()
+        if self.base_body_x_m is not None:
+            size[0] = float(self.base_body_x_m[1] - self.base_body_x_m[0])
+        return size
+
     def base2box_centre(self) -> np.ndarray:
-        """Pose of the base box's centre in the base frame (it sits on the floor). Shape (4, 4)."""
+        """Pose of the base's collision box centre in the base frame (it sits on the floor). Shape (4, 4)."""
         T = np.eye(4)
         T[2, 3] = 0.5 * self.base_size_m[2]
+        if self.base_body_x_m is not None:
+            T[0, 3] = 0.5 * float(self.base_body_x_m[0] + self.base_body_x_m[1])
         return T
 
     def arm_kinematics(self) -> ArmKinematics:
@@ -161,7 +176,7 @@ class RobotModel:
             "base_v_max_mps": self.base_v_max_mps.tolist(),
             "base_omega_max_radps": float(self.base_omega_max_radps),
             "collision_pairs": [list(p) for p in self.collision_pairs],
-        }
+        } | ({} if self.base_body_x_m is None else {"base_body_x_m": np.asarray(self.base_body_x_m, float).tolist()})
 
     def save(self, path: str | Path) -> Path:
         """Write ``robot.json`` (the URDF path stored relative to the JSON's folder when inside it)."""
@@ -212,6 +227,7 @@ class RobotModel:
                 base_v_max_mps=np.asarray(d["base_v_max_mps"], float),
                 base_omega_max_radps=float(d["base_omega_max_radps"]),
                 collision_pairs=[(a, b) for a, b in d.get("collision_pairs", [])],
+                base_body_x_m=np.asarray(d["base_body_x_m"], float) if d.get("base_body_x_m") is not None else None,
             )
         except KeyError as exc:
             raise InputError(f"robot model lacks key {exc.args[0]!r}", file=path) from exc

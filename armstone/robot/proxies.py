@@ -262,7 +262,7 @@ class CapsuleSet:
             moving_pairs=np.array(moving, dtype=int).reshape(-1, 2),
             box_capsules=np.array(sorted(box), dtype=int),
             arm2box=arm2box,
-            box_half=0.5 * np.asarray(model.base_size_m, float),
+            box_half=0.5 * model.base_body_size_m(),
             root_a=np.array([f[0] for f in root_fits]).reshape(-1, 3),
             root_b=np.array([f[1] for f in root_fits]).reshape(-1, 3),
             root_radius=np.array([f[2] for f in root_fits]),

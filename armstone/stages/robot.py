@@ -46,6 +46,10 @@ class BaseConfig(StageConfig):
                                    description="speed limits along base x and y, m/s (chosen here: 15x the 3 cm/s "
                                    "print speed of Sec. VI)")
     omega_max_radps: RadiansPerSecond = Field(1.0, gt=0, description="yaw-rate limit, rad/s (chosen here)")
+    body_x_m: list[Metres] | None = Field(None, min_length=2, max_length=2,
+                                          description="[x_min, x_max] of the collision body along base x when the "
+                                          "arm stands in a bay in front of it, m (default: the whole length; "
+                                          "size_m stays the planner's footprint)")
 
 
 class MountConfig(StageConfig):

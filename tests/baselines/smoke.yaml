@@ -18,11 +18,11 @@ metrics:
     direction: lower
     tolerance: 0.0001
   irm.agreement:
-    value: 0.94
+    value: 0.97
     direction: higher
     tolerance: 0.03
   irm.print.fraction_ri_positive:
-    value: 0.203097
+    value: 0.198797
     direction: equal
     rel_tolerance: 0.05
   plan.layer0.success:
@@ -32,22 +32,22 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer0.min_ri:
-    value: 0.96
+    value: 0.985
     direction: higher
     tolerance: 0.56
   smooth.layer0.contact_states:
     value: 0.0
     direction: lower
   smooth.layer0.path_length:
-    value: 1.906182
+    value: 1.027103
     direction: equal
     rel_tolerance: 0.25
   smooth.layer0.min_ri:
-    value: 0.64
+    value: 0.555
     direction: higher
     tolerance: 0.24
   regions.layer0.region_mean_rx_m:
-    value: 0.213391
+    value: 0.184319
     direction: equal
     rel_tolerance: 0.3
   simulate.layer0.diverged:
@@ -66,11 +66,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 1.47999
+    value: 3.005867
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 4.428947
+    value: 5.942562
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -78,7 +78,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.654929
+    value: 0.760972
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -88,22 +88,22 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer1.min_ri:
-    value: 0.68
+    value: 0.555
     direction: higher
     tolerance: 0.28
   smooth.layer1.contact_states:
     value: 0.0
     direction: lower
   smooth.layer1.path_length:
-    value: 1.099034
+    value: 1.937182
     direction: equal
     rel_tolerance: 0.25
   smooth.layer1.min_ri:
-    value: 0.68
+    value: 0.555
     direction: higher
     tolerance: 0.28
   regions.layer1.region_mean_rx_m:
-    value: 0.175787
+    value: 0.138134
     direction: equal
     rel_tolerance: 0.3
   simulate.layer1.diverged:
@@ -116,11 +116,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.87026
+    value: 2.578614
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 9.502422
+    value: 6.473008
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -128,15 +128,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.888601
+    value: 0.713461
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.175444
+    value: 2.792143
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.771819
+    value: 0.737205
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:

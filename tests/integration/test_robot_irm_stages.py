@@ -16,7 +16,7 @@ from armstone.stages.irm import STAGE as IRM
 from armstone.stages.robot import STAGE as ROBOT
 
 ROOT = Path(__file__).resolve().parents[2]
-ROBOT_CFG = yaml.safe_load((ROOT / "configs" / "robot" / "armstone.yaml").read_text())
+ROBOT_CFG = yaml.safe_load((ROOT / "configs" / "robot" / "armstone-legacy.yaml").read_text())
 SMALL_MAP = {
     "resolution_m": 0.08, "forward_samples": 20000, "seeds_per_target": 3, "chunks": 3,
     "n_directions_all": 12, "n_directions_print": 9, "n_yaw": 4,

@@ -135,7 +135,7 @@ def test_refuses_too_much_memory_before_work(model):
 
 @pytest.fixture(scope="module")
 def spec():
-    return yaml.safe_load((ROOT / "configs" / "robot" / "armstone.yaml").read_text())
+    return yaml.safe_load((ROOT / "configs" / "robot" / "armstone-legacy.yaml").read_text())
 
 
 def _variant(spec, tmp_path, **edits):

@@ -4,4 +4,4 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[3]
 COMMITTED = ROOT / "tests" / "data" / "armstone_robot" / "robot.json"
-CONFIG = ROOT / "configs" / "robot" / "armstone.yaml"
+CONFIG = ROOT / "configs" / "robot" / "armstone-legacy.yaml"

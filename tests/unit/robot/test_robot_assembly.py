@@ -127,3 +127,45 @@ def test_load_rejects_other_files(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         RobotModel.load(tmp_path / "none.json")
     assert COMMITTED.exists()
+
+
+AUTHORS = CONFIG.parent / "armstone.yaml"
+
+
+def _authors_spec() -> dict:
+    import yaml
+
+    from armstone.stages.robot import RobotConfig
+
+    return RobotConfig(**yaml.safe_load(AUTHORS.read_text())).model_dump()
+
+
+def test_the_default_robot_follows_the_authors_description(tmp_path):
+    """configs/robot/armstone.yaml: the numbers read in JuliusSustarevas/ArmStone as_description."""
+    m = assemble_robot(_authors_spec(), tmp_path)
+    assert np.allclose(m.base2arm[:3, 3], [0.17499, 0.0, 0.1285])
+    assert np.linalg.norm(m.flange2nozzle[:3, 3]) == pytest.approx(0.17)
+    assert np.allclose(m.q_upper[[0, 3, 5]], 0.99 * np.pi, atol=1e-9)
+    assert np.allclose(m.q_lower[[0, 3, 5]], -0.99 * np.pi, atol=1e-9)
+    assert m.q_upper[2] == pytest.approx(0.19198) and m.q_lower[4] == pytest.approx(-1.69297)
+    # the collision body ends at x = 0.08 m; the planner's footprint keeps the paper's 0.8 m
+    assert np.allclose(m.base_body_size_m(), [0.48, 0.62, 0.3])
+    assert np.allclose(m.base2box_centre()[:3, 3], [-0.16, 0.0, 0.15])
+    assert np.allclose(m.base_size_m, [0.8, 0.62, 0.3])
+    again = RobotModel.load(m.save(tmp_path / "copy.json"))
+    assert np.allclose(again.base_body_x_m, [-0.40, 0.08])
+    urdf = m.urdf_path.read_text()
+    assert 'size="0.48 0.62 0.3"' in urdf and 'xyz="-0.16 0 0.15"' in urdf
+
+
+def test_the_body_box_is_checked_against_the_mount_and_the_outline(tmp_path):
+    spec = _authors_spec()
+    spec["base"]["body_x_m"] = [-0.40, 0.20]  # the body would swallow the arm's foot
+    with pytest.raises(InputError, match="inside the base box") as e:
+        assemble_robot(spec, tmp_path / "a")
+    assert e.value.key == "mount.xyz_m"
+    spec["base"]["body_x_m"] = [-0.50, 0.08]
+    with pytest.raises(InputError, match="within base.size_m") as e:
+        assemble_robot(spec, tmp_path / "b")
+    assert e.value.key == "base.body_x_m"
+    assert not (tmp_path / "b" / "robot.urdf").exists()
