@@ -53,6 +53,28 @@ def load_inputs(
             f"the reachability map was built for another arm mount (base2arm translation "
             f"{np.round(reach.base2arm[:3, 3], 4).tolist()} m, the robot's "
             f"{np.round(model.base2arm[:3, 3], 4).tolist()} m): rebuild the map from this robot", file=rm_path)
+    try:
+        reach = reach.restricted(resolve_branch(spec.branch, model))
+    except ValueError as exc:
+        raise InputError(str(exc), file=rm_path) from exc
     volume = PrintedVolume.load(volume_path)
     footprint = build_footprint(volume, model.base_size_m, spec)
     return PlanInputs(task, model, reach, footprint, spec)
+
+
+def resolve_branch(branch: str, model: RobotModel) -> str | None:
+    """The IK branch class a spec's ``branch`` names: ``"home"`` -> ``q_home``'s, ``"any"`` -> None.
+
+    Raises
+    ------
+    ValueError
+        If ``branch`` is neither of those nor a class name.
+    """
+    from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id
+
+    if branch == "any":
+        return None
+    if branch == "home":
+        return BRANCH_NAMES[int(branch_classes(model.arm_kinematics(), model.q_home))]
+    branch_id(branch)
+    return branch

@@ -41,6 +41,9 @@ class ValiditySpec:
         Dense motion-check steps.
     track_step_m, anchor_smoothing_m, reach_extent_m, reach_step_m : float
         See :class:`TrackSettings`.
+    branch : str
+        IK branch class whose RI counts (:mod:`armstone.robot.branches`): a class name, ``"home"``
+        (the class of the robot's ``q_home``) or ``"any"`` (every class, the map's plain RI).
     """
 
     ri_bound: float = 0.4
@@ -53,6 +56,7 @@ class ValiditySpec:
     anchor_smoothing_m: float = 0.25
     reach_extent_m: float = 1.5
     reach_step_m: float = 0.01
+    branch: str = "home"
 
     @property
     def track(self) -> TrackSettings:

@@ -22,8 +22,9 @@ import numpy as np
 
 from armstone.errors import InputError
 from armstone.reach.layers import ChunkJob, chunk_targets, run_chunk
-from armstone.reach.map import ReachabilityMap
+from armstone.reach.map import ReachabilityMap, branch_set
 from armstone.reach.orientations import fibonacci_cap, fibonacci_sphere
+from armstone.robot.branches import BRANCH_NAMES
 
 if TYPE_CHECKING:
     from armstone.robot.model import RobotModel
@@ -319,10 +320,14 @@ def build_reachability_map(
 
     shape = (len(grid["x"]), len(grid["y"]), len(grid["z"]))
     ri = {w: np.zeros(shape, dtype=np.float32) for w in dirs}
+    # the print set's RI per IK branch class, as "print@<class>" (see ReachabilityMap.restricted)
+    ri |= {branch_set("print", name): np.zeros(shape, dtype=np.float32) for name in BRANCH_NAMES}
     counts = {f"{w}.{k}": 0 for w in dirs for k in ("n_ik", "n_targets", "n_solved", "n_static_checks", "n_exact")}
     for done, res in enumerate(map_fn(run_chunk, jobs), start=1):
         for w in dirs:
             ri[w][:, :, res["layers"]] = np.moveaxis(res[w], 0, -1)
+        for c, name in enumerate(BRANCH_NAMES):
+            ri[branch_set("print", name)][:, :, res["layers"]] = np.moveaxis(res["print.classes"][c], 0, -1)
             for k in ("n_ik", "n_targets", "n_solved", "n_static_checks", "n_exact"):
                 counts[f"{w}.{k}"] += res[f"{w}.{k}"]
         if progress is not None:
@@ -339,6 +344,8 @@ def build_reachability_map(
         stats[f"{w}.fraction_ri_positive"] = float(np.mean(ri[w] > 0))
         stats[f"{w}.voxels_ri_positive"] = float(np.count_nonzero(ri[w] > 0))
         stats[f"{w}.orientations_per_voxel"] = float(len(dirs[w]) * s.n_yaw)
+    for name in BRANCH_NAMES:
+        stats[f"branch.{name}.fraction_ri_positive"] = float(np.mean(ri[branch_set("print", name)] > 0))
     settings_dict = {k: v for k, v in asdict(s).items() if k != "memory_limit_bytes"}
     rm = ReachabilityMap(
         origin_m=origin, resolution_m=s.resolution_m, ri=ri, base2arm=model.base2arm.copy(),

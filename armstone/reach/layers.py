@@ -14,6 +14,10 @@ way. Those bodies are the arm's root link and the mobile base box ("static" bodi
    solutions has ``q1 + phi`` within joint 1's limits, the yaw within joint ``n``'s limits, and
    -- when risky -- no static contact once turned by ``phi``.
 
+Each solution also carries its IK branch class (:mod:`armstone.robot.branches`; unchanged by the
+azimuth turn), and the sweep keeps, beside the RI over all classes, the RI each class reaches on
+its own: a controller that stays in one class while a layer prints can use only that one.
+
 Yaw about the nozzle is the last joint's rotation (checked by the builder), so each solution's
 reachable yaws are a bit mask over the ``n_yaw`` samples, and two solutions that differ only in
 the last joint are the same solution.
@@ -31,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armstone.robot.batch_ik import solve_axis_ik
+from armstone.robot.branches import BRANCH_NAMES, branch_classes_from_frames
 from armstone.robot.hulls import unique_rows
 from armstone.reach.orientations import yaw_angles, yaw_reference
 
@@ -144,7 +149,7 @@ def solve_targets(job: ChunkJob, which: str) -> dict[str, np.ndarray]:
 
     Returns arrays over targets ``t`` and solution slots ``S``: ``q (t, S, n)``, ``ok (t, S)``,
     ``risky (t, S)``, ``root (t, S)`` (the revolved root capsule is touched: check the root's
-    parts per azimuth), ``yaw (t, S)`` uint64, ``A``/``B`` ``(t, S, u, 3)`` end points of the
+    parts per azimuth), ``yaw (t, S)`` uint64, ``cls (t, S)`` int8 the branch class, ``A``/``B`` ``(t, S, u, 3)`` end points of the
     swept capsules at the canonical azimuth, ``rel (t, S, u)`` (which of them could reach the
     box), ``F (t, S, n + 1, 3, 4)`` the link frames, plus ``cell (t, 2)``, ``n_ik`` (IK problems
     solved) and ``n_exact`` (coal queries).
@@ -162,6 +167,7 @@ def solve_targets(job: ChunkJob, which: str) -> dict[str, np.ndarray]:
         "risky": np.zeros((t, S), dtype=bool),
         "root": np.zeros((t, S), dtype=bool),
         "yaw": np.zeros((t, S), dtype=np.uint64),
+        "cls": np.zeros((t, S), dtype=np.int8),
         "A": np.zeros((t, S, m, 3), dtype=np.float32),
         "B": np.zeros((t, S, m, 3), dtype=np.float32),
         "rel": np.zeros((t, S, m), dtype=bool),
@@ -209,6 +215,7 @@ def solve_targets(job: ChunkJob, which: str) -> dict[str, np.ndarray]:
         out["root"][todo, slot] = root
         out["rel"][todo, slot] = rel
         out["yaw"][todo, slot] = _yaw_masks(job, q, links[:, -1, :3, :3], axes[todo])
+        out["cls"][todo, slot] = branch_classes_from_frames(q, links)
         out["sec_c"][todo, slot], out["sec_w"][todo, slot] = _azimuth_sectors(job, A[:, kb], B[:, kb])
         out["F"][todo, slot] = links[:, :, :3, :]
         out["A"][todo, slot] = A[:, kb]
@@ -330,8 +337,15 @@ def _turned_boxes(caps, capsules: np.ndarray, F: np.ndarray, c: np.ndarray, s: n
     return C, Rb
 
 
-def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray], counter: list[int] | None = None) -> np.ndarray:
-    """RI of every voxel of the chunk's layers. -> (len(layers), nx, ny) float32.
+def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray],
+                 counter: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """RI of every voxel of the chunk's layers, over all branch classes and per class.
+
+    Returns
+    -------
+    ri : ndarray, shape (len(layers), nx, ny), float32
+    ri_class : ndarray, shape (len(BRANCH_NAMES), len(layers), nx, ny), float32
+        The RI each branch class reaches alone (``ri`` is that of their union, at least their max).
 
     ``counter`` (when given) is increased by the number of static-body checks made (``[0]``)
     and of part pairs handed to coal to settle the proxies' contacts (``[1]``).
@@ -346,6 +360,8 @@ def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray], counter:
     # target index of (cell, direction 0) for each cell of the chunk
     first = {(int(c[0]), int(c[1])): i * nd for i, c in enumerate(sol["cell"][::nd])}
     out = np.zeros((len(job.layers), len(job.x_centres), len(job.y_centres)), dtype=np.float32)
+    n_cls = len(BRANCH_NAMES)
+    out_cls = np.zeros((n_cls,) + out.shape, dtype=np.float32)
     full = job.n_yaw * nd
     self_checks = counter if counter is not None else [0, 0]
     for li, j in enumerate(job.layers):
@@ -372,10 +388,16 @@ def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray], counter:
         ok &= _wrap_ok(q1, job.q_lower[0], job.q_upper[0])
         risky = sol["risky"][tgt]
         yaw = sol["yaw"][tgt]
-        masks = np.bitwise_or.reduce(np.where(ok & ~risky, yaw, np.uint64(0)), axis=2)
+        cls = sol["cls"][tgt].astype(np.intp)  # (v, d, S)
+        safe_yaw = np.where(ok & ~risky, yaw, np.uint64(0))
+        masks = np.zeros((n_cls,) + yaw.shape[:2], dtype=np.uint64)  # per class (c, v, d)
+        for c in range(n_cls):
+            masks[c] = np.bitwise_or.reduce(np.where(cls == c, safe_yaw, np.uint64(0)), axis=2)
+        vv, dd = np.meshgrid(np.arange(yaw.shape[0]), np.arange(yaw.shape[1]), indexing="ij")
         for slot in range(yaw.shape[2]):
-            # check a risky solution only where it would add yaws not reachable already
-            need = ok[:, :, slot] & risky[:, :, slot] & ((yaw[:, :, slot] & ~masks) != 0)
+            # check a risky solution only where it would add yaws its class does not reach already
+            own = masks[cls[:, :, slot], vv, dd]
+            need = ok[:, :, slot] & risky[:, :, slot] & ((yaw[:, :, slot] & ~own) != 0)
             v_idx, d_idx = np.nonzero(need)
             if len(v_idx) == 0:
                 continue
@@ -440,9 +462,11 @@ def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray], counter:
                 self_checks[1] += n
             clear = ~hit
             self_checks[0] += len(t_idx)
-            masks[v_idx[clear], d_idx[clear]] |= yaw[v_idx[clear], d_idx[clear], slot]
-        out[li, vi, vj] = np.bitwise_count(masks).sum(axis=1) / full
-    return out
+            vc, dc = v_idx[clear], d_idx[clear]
+            masks[cls[vc, dc, slot], vc, dc] |= yaw[vc, dc, slot]
+        out[li, vi, vj] = np.bitwise_count(np.bitwise_or.reduce(masks, axis=0)).sum(axis=1) / full
+        out_cls[:, li, vi, vj] = np.bitwise_count(masks).sum(axis=2) / full
+    return out, out_cls
 
 
 def run_chunk(job: ChunkJob) -> dict[str, object]:
@@ -451,7 +475,7 @@ def run_chunk(job: ChunkJob) -> dict[str, object]:
     for which in job.directions:
         sol = solve_targets(job, which)
         checks = [0, 0]
-        result[which] = sweep_layers(job, which, sol, checks)
+        result[which], result[f"{which}.classes"] = sweep_layers(job, which, sol, checks)
         result[f"{which}.n_static_checks"] = checks[0]
         result[f"{which}.n_exact"] = int(sol["n_exact"]) + checks[1]
         result[f"{which}.n_ik"] = int(sol["n_ik"])

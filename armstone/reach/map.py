@@ -6,6 +6,10 @@ of -z, yaw free). The IRM is the same data seen from a print point: for a point 
 and a base pose ``(x, y, yaw)``, ``p`` is taken into the arm frame and its voxel's RI read, which
 is what :meth:`ri_at` (vectorised) and :meth:`ri_scalar` (one pose, for OMPL's validity checker)
 do; :meth:`sample_base_poses` draws base poses around a point in proportion to RI.
+
+A map may also hold the print set's RI per IK branch class (``"print@front-up-pos"``...,
+:mod:`armstone.robot.branches`); :meth:`restricted` gives the map a robot printing in one class
+sees: its ``"print"`` grid is that class's.
 """
 
 from __future__ import annotations
@@ -21,6 +25,11 @@ from armstone.errors import InputError
 
 FORMAT = "armstone.reach/1"
 SETS = ("all", "print")
+
+
+def branch_set(which: str, branch: str) -> str:
+    """Key of a set's RI grid restricted to one IK branch class: ``"print@front-up-pos"``."""
+    return f"{which}@{branch}"
 
 
 class ReachabilityMap:
@@ -69,6 +78,36 @@ class ReachabilityMap:
             raise ValueError(f"RI grids must share one shape, got {shapes}")
         self.shape = shapes.pop()
         self._prepare_scalar()
+
+    # ------------------------------------------------------------------ branch classes
+    def branches(self, which: str = "print") -> list[str]:
+        """The IK branch classes the map holds a grid of for ``which`` (empty for an older map)."""
+        pre = f"{which}@"
+        return sorted(k[len(pre):] for k in self.ri if k.startswith(pre))
+
+    def restricted(self, branch: str | None) -> ReachabilityMap:
+        """The map seen by a robot that prints in IK branch class ``branch`` (None: every class).
+
+        Its ``"print"`` grid is the class's (``"all"`` is kept as it is); the per-class grids are
+        left out. ``settings["branch"]`` records the class.
+
+        Raises
+        ------
+        ValueError
+            If the map holds no grid of that class.
+        """
+        if branch is None:
+            return self
+        key = branch_set("print", branch)
+        if key not in self.ri:
+            have = self.branches()
+            raise ValueError(f"the reachability map has no RI grid of branch class {branch!r}; "
+                             + (f"it has {', '.join(have)}" if have else "it was built without branch classes (rebuild it)"))
+        ri = {k: v for k, v in self.ri.items() if "@" not in k} | {"print": self.ri[key]}
+        out = ReachabilityMap(self.origin_m, self.resolution_m, ri, self.base2arm, self.directions, self.n_yaw,
+                              settings=self.settings | {"branch": branch}, stats=self.stats)
+        out.build_time_s = self.build_time_s
+        return out
 
     # ------------------------------------------------------------------ geometry
     def voxel_centres(self, axis: int) -> np.ndarray:

@@ -32,6 +32,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armstone.robot.branches import branch_classes
+
 if TYPE_CHECKING:
     from armstone.robot.model import RobotModel
 
@@ -227,7 +229,8 @@ class NozzleIK:
         return seeds
 
     # ------------------------------------------------------------------ public API
-    def solve(self, p_base: np.ndarray, axis_base: np.ndarray = (0.0, 0.0, -1.0), q0: np.ndarray | None = None) -> IKResult:
+    def solve(self, p_base: np.ndarray, axis_base: np.ndarray = (0.0, 0.0, -1.0), q0: np.ndarray | None = None,
+              branch: int | None = None) -> IKResult:
         """Joint angles putting the nozzle tip at ``p_base`` with its axis along ``axis_base``.
 
         Parameters
@@ -238,6 +241,9 @@ class NozzleIK:
             Target nozzle axis in the base frame (normalised here); printing uses (0, 0, -1).
         q0 : array-like, shape (n_joints,), optional
             First seed (default: ``q_home`` with joint 1 turned toward the target).
+        branch : int, optional
+            Accept only solutions of this IK branch class (:mod:`armstone.robot.branches`);
+            the batched candidates of other classes are not tried.
 
         Returns
         -------
@@ -274,13 +280,17 @@ class NozzleIK:
             converged = e_pos < self.pos_tol_m and e_ax < self.axis_tol_rad
             within = bool(np.all(q >= self._lo - 1e-9) and np.all(q <= self._hi + 1e-9))
             contacts = self._contacts() if converged else []
-            res = IKResult(q, converged and within and not contacts, e_pos, e_ax, iters, k, contacts)
+            in_class = branch is None or int(branch_classes(self._kin, q)) == branch
+            res = IKResult(q, converged and within and not contacts and in_class, e_pos, e_ax, iters, k, contacts)
             if res.success:
                 return res
             if best is None or (converged, -e_pos) > best_key:
                 best, best_key = res, (converged, -e_pos)
             if k == 1:
                 candidates = self._candidates(p, axis, seeds)
+                if branch is not None and candidates:
+                    cls = branch_classes(self._kin, np.array(candidates))
+                    candidates = [c for c, k_ in zip(candidates, cls) if int(k_) == branch]
                 order = order + candidates + seeds[1:]
         assert best is not None
         best.iterations, best.restarts = iters, len(candidates) + len(seeds)
@@ -321,13 +331,14 @@ class NozzleIK:
         base_xyyaw: np.ndarray,
         axis_world: np.ndarray = (0.0, 0.0, -1.0),
         q0: np.ndarray | None = None,
+        branch: int | None = None,
     ) -> IKResult:
         """:meth:`solve` for a world target seen from base pose ``(x, y, yaw)`` (shape (3,))."""
         x, y, yaw = np.asarray(base_xyyaw, float)
         c, s = np.cos(yaw), np.sin(yaw)
         Rt = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # base2world rotation
         p = Rt @ (np.asarray(p_world, float) - [x, y, 0.0])
-        return self.solve(p, Rt @ np.asarray(axis_world, float), q0)
+        return self.solve(p, Rt @ np.asarray(axis_world, float), q0, branch)
 
     def solve_many(self, p_base: np.ndarray, axis_base: np.ndarray = (0.0, 0.0, -1.0)) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`solve` for many targets, one after the other.

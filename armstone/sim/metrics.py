@@ -65,3 +65,25 @@ def layer_metrics(
         out["base_contact_share"] = float(np.mean(c > 0)) if len(c) else 0.0
         out["base_contact_max_points"] = float(np.max(c)) if len(c) else 0.0
     return out
+
+
+def branch_metrics(classes: np.ndarray) -> dict[str, float]:
+    """IK branch class of a layer's arm configurations over time (:mod:`armstone.robot.branches`).
+
+    Parameters
+    ----------
+    classes : ndarray of int, shape (n,)
+        Class id of each recorded sample.
+
+    Returns
+    -------
+    dict
+        ``branch_start`` (the first sample's class id), ``branch_share`` (share of samples in that
+        class) and ``branch_switches`` (changes of class between consecutive samples).
+    """
+    c = np.asarray(classes).astype(np.int64)
+    if c.size == 0:
+        nan = float("nan")
+        return {"branch_start": nan, "branch_share": nan, "branch_switches": nan}
+    return {"branch_start": float(c[0]), "branch_share": float(np.mean(c == c[0])),
+            "branch_switches": float(np.count_nonzero(np.diff(c)))}

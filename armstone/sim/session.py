@@ -85,13 +85,15 @@ def simulate_print_layer(
     timeline: LayerTimeline | None = None,
     latency: LoopLatency | None = None,
     compute_from_solve_time: bool = False,
+    start_branch: str | None = None,
 ) -> SimTrace:
     """Simulate one layer in closed loop (see :func:`armstone.sim.loop.run_layer`, which takes
     ``latency`` and ``compute_from_solve_time``).
 
     The base starts at the base reference's pose at the layer start, at rest; the arm at
     ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point
-    (:func:`armstone.sim.start_pose.start_configuration`).
+    (:func:`armstone.sim.start_pose.start_configuration`), in IK branch class ``start_branch``
+    when given.
 
     Raises
     ------
@@ -104,7 +106,7 @@ def simulate_print_layer(
     base0 = tl.base_ref[0].copy()
     if q_start is None:
         q0 = start_configuration(model, base0, tl.ee_ref[0, :3], tl.ee_ref[0, 3:], candidate_seeds=start_ik_seeds,
-                                 restarts=start_ik_restarts)
+                                 restarts=start_ik_restarts, branch=start_branch)
     else:
         q0 = np.asarray(q_start, dtype=np.float64)
         if q0.shape != (model.n_joints,):

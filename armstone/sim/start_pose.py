@@ -24,6 +24,7 @@ def start_configuration(
     seed: int = 0,
     candidate_seeds: int = 192,
     restarts: int = 16,
+    branch: str | None = None,
 ) -> np.ndarray:
     """Joint positions putting the nozzle on ``nozzle_xyz_m`` with the axis of ``nozzle_quat_wxyz``.
 
@@ -42,6 +43,9 @@ def start_configuration(
         How hard the IK searches (see :class:`~armstone.robot.ik.NozzleIK`). Beside the base the only
         collision-free branch is often a rare one; the reachability map counts it, so the start
         search must find it too.
+    branch : str, optional
+        Only a solution of this IK branch class (:mod:`armstone.robot.branches`) counts: the class
+        the layer was planned for, which the MPC cannot leave while it prints.
 
     Returns
     -------
@@ -52,13 +56,17 @@ def start_configuration(
     InputError
         If no collision-free solution within the joint limits reaches the point.
     """
+    from armstone.robot.branches import branch_id
     from armstone.robot.ik import NozzleIK
 
     axis = matrix_from_quat_wxyz(np.asarray(nozzle_quat_wxyz, dtype=np.float64))[:, 2]
+    cls = None if branch is None else branch_id(branch)
     ik = NozzleIK(model, seed=seed, candidate_seeds=candidate_seeds, restarts=restarts)
-    res = ik.solve_world(np.asarray(nozzle_xyz_m, float), np.asarray(base_xyyaw, float), axis)
+    res = ik.solve_world(np.asarray(nozzle_xyz_m, float), np.asarray(base_xyyaw, float), axis, branch=cls)
     if not res.success:
         why = f"in self-collision ({res.collisions})" if res.collisions else f"{res.pos_err_m * 1e3:.1f} mm short"
+        if branch is not None:
+            why += f"; only IK branch class {branch!r} was accepted, the class the layer was planned in"
         raise InputError(
             f"the first print point {np.round(nozzle_xyz_m, 4).tolist()} cannot be reached from the base start "
             f"pose {np.round(base_xyyaw, 4).tolist()} (best IK answer {why}); move the base start or give the "

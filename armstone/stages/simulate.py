@@ -210,6 +210,7 @@ class SimulateConfig(StageConfig):
     q_start: list[float] | None = Field(None, description="arm start configuration, rad; default: IK onto each layer's first print point")
     start_ik_seeds: int = Field(192, ge=1, description="IK seeds tried for the start configuration (chosen here: the irm agreement check's setting; 48 missed the only collision-free branch beside the base at the start of bowtie layer 4)")
     start_ik_restarts: int = Field(16, ge=0, description="IK random restarts for the start configuration (chosen here: as the irm agreement check)")
+    start_branch: str = Field("plan", description="IK branch class of the start configuration: 'plan' (the class the base path was planned for, the smooth stage's validity.json), a class of armstone.robot.branches, or 'any' (chosen here: 'plan', since the MPC cannot change class while a layer prints)")
     contact_rate_hz: Hertz = Field(10.0, gt=0, description="rate of the base-footprint contact check against printed beads, Hz (chosen here)")
     mpc: MPCConfig = MPCConfig()
     errors: ErrorsConfig = ErrorsConfig()
@@ -243,7 +244,23 @@ def _layer_reference(task, smooth, regions, L: int):
                           base.t_s, base.xyyaw, reg_t, reg_lo, reg_hi)
 
 
-def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress):
+def _start_branch(cfg: SimulateConfig, model, smooth) -> str | None:
+    """The class the start IK must stay in (None: any), from ``start_branch`` and the plan's spec."""
+    from armstone.errors import InputError
+    from armstone.plan.inputs import resolve_branch
+    from armstone.plan.problem import ValiditySpec
+
+    want = cfg.start_branch
+    if want == "plan":
+        want = ValiditySpec.load(smooth.path("validity.json")).branch if smooth.exists("validity.json") else "any"
+    try:
+        return resolve_branch(want, model)
+    except ValueError as exc:
+        raise InputError(str(exc), key="start_branch") from exc
+
+
+def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress,
+                  start_branch: str | None = None):
     """Build the plant, localisation and controller of one layer and run it."""
     from armstone.sim.arm_errors import ArmSag
     from armstone.sim.base_drive import BreakawayFriction, WheelSlip
@@ -278,7 +295,7 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         return simulate_print_layer(ref, model, plant, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
                                     max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
                                     start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
-                                    on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
+                                    start_branch=start_branch, on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
     finally:
         plant.close()
 
@@ -291,7 +308,8 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.layer_log import LogRates
     from armstone.sim.timeline import rate_ticks
-    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
+    from armstone.robot.branches import branch_classes
+    from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
     from armstone.sim.session import write_layer_files
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
@@ -312,6 +330,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
+    m |= branch_metrics(branch_classes(model.arm_kinematics(), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(timings)
     written = sum(timings.values())
@@ -367,6 +386,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             raise InputError(f"mpc.region_form 'abs' (Eq. 8's sigma (r - |e|)) needs symmetric regions, but those of "
                              f"layers {lopsided} are asymmetric: set regions.shape: symmetric, or mpc.region_form: "
                              f"two_sided", key="mpc.region_form")
+    start_branch = _start_branch(cfg, model, ctx.input("smooth")) if cfg.q_start is None else None
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
     total = sum(float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers)
@@ -376,7 +396,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             unit = ctx.units[f"layer{L}"]
             if not unit.done:
                 try:
-                    trace = _simulate_one(cfg, model, refs[L], settings, region_frame, bar.advance)
+                    trace = _simulate_one(cfg, model, refs[L], settings, region_frame, bar.advance, start_branch)
                 except SimulationDiverged as exc:
                     if exc.trace is None:
                         raise

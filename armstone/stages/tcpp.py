@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.pipeline.units import Metres, Radians, Seconds
@@ -38,6 +38,16 @@ class ValidityConfig(StageConfig):
     track_step_m: Metres = Field(0.0025, gt=0, description="spacing of the p(s) lookup table, m (chosen here: the task's 2.5 mm sampling, paper Sec. VI)")
     reach_extent_m: Metres = Field(1.5, gt=0, description="half-width of the square around the base searched for reachable print points, m (chosen here: beyond the xArm6's 0.7 m reach from a mount at the base's front)")
     reach_step_m: Metres = Field(0.01, gt=0, description="grid step of that search, m (chosen here)")
+    branch: str = Field("home", description="IK branch class the robot prints in, whose RI counts: a class of armstone.robot.branches (front|back-up|down-pos|neg), 'home' (the class of the robot's q_home, elbow up and facing the print for the default robot) or 'any' (a voxel counts if any branch reaches it). Chosen here: 'home', because the MPC cannot switch branch within a layer, so an RI reached only by another branch is unusable; the authors' planner has no branch information (TCPPBasic)")
+
+    @field_validator("branch")
+    @classmethod
+    def _known_branch(cls, v: str) -> str:
+        from armstone.robot.branches import BRANCH_NAMES
+
+        if v not in ("home", "any", *BRANCH_NAMES):
+            raise ValueError(f"unknown branch {v!r}: use 'home', 'any' or one of {', '.join(BRANCH_NAMES)}")
+        return v
 
 
 class PlannerConfig(StageConfig):
@@ -102,7 +112,7 @@ def validity_spec(cfg: ValidityConfig):
         footprint_resolution_m=cfg.footprint_resolution_m, footprint_yaw_bins=cfg.footprint_yaw_bins,
         resolution_m=cfg.motion_resolution_m, resolution_rad=cfg.motion_resolution_rad,
         track_step_m=cfg.track_step_m, anchor_smoothing_m=cfg.anchor_smoothing_m,
-        reach_extent_m=cfg.reach_extent_m, reach_step_m=cfg.reach_step_m,
+        reach_extent_m=cfg.reach_extent_m, reach_step_m=cfg.reach_step_m, branch=cfg.branch,
     )
 
 

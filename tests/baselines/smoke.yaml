@@ -32,14 +32,14 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer0.min_ri:
-    value: 0.985
+    value: 0.935
     direction: higher
     tolerance: 0.56
   smooth.layer0.contact_states:
     value: 0.0
     direction: lower
   smooth.layer0.path_length:
-    value: 1.027103
+    value: 1.674095
     direction: equal
     rel_tolerance: 0.25
   smooth.layer0.min_ri:
@@ -47,7 +47,7 @@ metrics:
     direction: higher
     tolerance: 0.24
   regions.layer0.region_mean_rx_m:
-    value: 0.184319
+    value: 0.126216
     direction: equal
     rel_tolerance: 0.3
   simulate.layer0.diverged:
@@ -59,6 +59,13 @@ metrics:
   simulate.layer0.loop_delay_base_ms:
     value: 60.0
     direction: equal
+  simulate.layer0.branch_share:     # the layer prints in one IK branch class (issue 13)
+    value: 1.0
+    direction: higher
+    tolerance: 0.0
+  simulate.layer0.branch_switches:
+    value: 0.0
+    direction: lower
   simulate.layer0.joint_limit_hits:
     value: 0.0
     direction: lower
@@ -66,11 +73,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 3.005867
+    value: 2.323034
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 5.942562
+    value: 6.002827
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -78,7 +85,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.760972
+    value: 0.733121
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -88,27 +95,34 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer1.min_ri:
-    value: 0.555
+    value: 0.94
     direction: higher
     tolerance: 0.28
   smooth.layer1.contact_states:
     value: 0.0
     direction: lower
   smooth.layer1.path_length:
-    value: 1.937182
+    value: 2.127099
     direction: equal
     rel_tolerance: 0.25
   smooth.layer1.min_ri:
-    value: 0.555
+    value: 0.435
     direction: higher
     tolerance: 0.28
   regions.layer1.region_mean_rx_m:
-    value: 0.138134
+    value: 0.135063
     direction: equal
     rel_tolerance: 0.3
   simulate.layer1.diverged:
     value: 0.0
     direction: equal
+  simulate.layer1.branch_share:     # the layer prints in one IK branch class (issue 13)
+    value: 1.0
+    direction: higher
+    tolerance: 0.0
+  simulate.layer1.branch_switches:
+    value: 0.0
+    direction: lower
   simulate.layer1.joint_limit_hits:
     value: 0.0
     direction: lower
@@ -116,11 +130,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.578614
+    value: 2.688125
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 6.473008
+    value: 5.53006
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -128,15 +142,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.713461
+    value: 0.641357
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.792143
+    value: 2.505663
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.737205
+    value: 0.687218
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:

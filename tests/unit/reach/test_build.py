@@ -9,6 +9,7 @@ import yaml
 
 from armstone.errors import InputError
 from armstone.robot.batch_ik import solve_axis_ik
+from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id
 from armstone.reach.build import MapSettings, build_reachability_map, diverse_seeds
 from armstone.reach.layers import shared_seeds
 from armstone.reach.orientations import orientation_matrices
@@ -18,9 +19,10 @@ from armstone.robot.proxies import CapsuleSet
 from reach_test_paths import ROOT, SMALL
 
 
-def brute_force_ri(model, rm, which, voxel, rng, seeds=48):
+def brute_force_ri(model, rm, which, voxel, rng, seeds=48, branch=None):
     """RI of one voxel from scratch: every (direction, yaw) turned to the voxel's azimuth, full 6-D
-    IK from many random seeds, contact checked exactly (as placo) where the arm really is."""
+    IK from many random seeds, contact checked exactly (as placo) where the arm really is; only
+    solutions of IK branch class ``branch`` (an id) count when it is given."""
     kin = model.arm_kinematics()
     caps = CapsuleSet.from_model(model, kin)
     hulls = HullSet.from_model(model, kin, caps)
@@ -40,6 +42,10 @@ def brute_force_ri(model, rm, which, voxel, rng, seeds=48):
         if not ok.any():
             continue
         q = q[ok]
+        if branch is not None:
+            q = q[branch_classes(kin, q) == branch]
+            if not len(q):
+                continue
         free = ~exact_contact(caps, hulls, kin.fk_links(q))
         for qi in q[free]:  # then turn the last joint to the sample's yaw
             x = kin.fk(qi)[:3, 0]
@@ -66,6 +72,40 @@ def test_ri_matches_brute_force_on_random_voxels(model, small_map):
     # the map keeps a few solutions per target; brute force tries many seeds: close, and rarely above
     assert np.mean(np.abs(diffs)) < 0.1
     assert np.mean(diffs > 0.2) <= 0.1
+
+
+def test_per_branch_ri_matches_brute_force_in_that_branch(model, small_map):
+    rng = np.random.default_rng(1)
+    home = BRANCH_NAMES[int(branch_classes(model.arm_kinematics(), model.q_home))]
+    grid = small_map.ri[f"print@{home}"]
+    pos = np.argwhere(grid > 0)
+    # voxels another class reaches but this one does not: where a branch-blind map misleads
+    other = np.argwhere((grid == 0) & (small_map.ri["print"] > 0))
+    assert len(other), "every voxel any class reaches is reached by the home class too"
+    pick = np.concatenate([pos[rng.choice(len(pos), 6, replace=False)], other[rng.choice(len(other), 4, replace=False)]])
+    diffs = np.array([grid[tuple(v)] - brute_force_ri(model, small_map, "print", v, rng, branch=branch_id(home))
+                      for v in pick])
+    print("class map - brute force:", np.round(diffs, 3))
+    assert np.mean(np.abs(diffs)) < 0.1
+    assert np.mean(diffs > 0.2) <= 0.1
+
+
+def test_branch_grids_are_bounded_by_their_union_and_restrict_the_map(small_map):
+    classes = small_map.branches()
+    assert classes == sorted(BRANCH_NAMES)
+    stack = np.stack([small_map.ri[f"print@{c}"] for c in classes])
+    union = small_map.ri["print"]
+    assert np.all(stack <= union + 1e-6)  # a class reaches a subset of the union's orientations
+    assert np.all(stack.max(axis=0) <= union + 1e-6) and np.all(union <= stack.sum(axis=0) + 1e-6)
+    assert np.any(stack.max(axis=0) < union - 1e-6)  # somewhere two classes reach different yaws
+    r = small_map.restricted(classes[0])
+    assert np.array_equal(r.ri["print"], small_map.ri[f"print@{classes[0]}"])
+    assert np.array_equal(r.ri["all"], small_map.ri["all"]) and r.branches() == []
+    assert r.settings["branch"] == classes[0] and small_map.restricted(None) is small_map
+    p, b = np.array([[0.9, 0.0, 0.0]]), np.zeros((1, 3))
+    assert r.ri_scalar(*p[0], *b[0]) == pytest.approx(float(r.ri_at(p, b)[0]))
+    with pytest.raises(ValueError, match="no RI grid of branch class"):
+        small_map.restricted("sideways")
 
 
 def test_values_are_fractions_of_the_orientation_set(small_map):
