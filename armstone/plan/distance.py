@@ -3,8 +3,10 @@
 A base state is ``b = (x, y, theta, s)``. The authors' MATLAB planner embeds it as
 ``(x, y, cos theta, sin theta, s)``, weights the coordinates by ``(1, 1, 0.3, 0.3, 0.1)`` and makes
 the distance infinite when ``s`` does not increase: the planner may only move forward along the
-print. The paper gives the weights, not the norm; armstone takes the Euclidean norm of the
-weighted difference, ``|| w * (e(b) - e(a)) ||_2``.
+print. The paper gives the weights, not the norm; the authors' code (TCPPBasic +RRT/Node.m,
+``dist``) takes ``sqrt(sum w_i d_i^2)``. This module computes ``|| w * (e(b) - e(a)) ||_2``, which is
+the authors' distance for ``w = sqrt(w_authors)`` (:data:`AUTHORS_WEIGHTS`); weights
+``(1, 1, 0.3, 0.3, 0.1)`` here would weigh ``s`` ten times less (0.01 against 0.1 on ``ds^2``).
 
 This distance is what shortcut, relax (Eq. 5) and the reported path length use. The OMPL space
 used to grow the tree has its own metric (see :mod:`armstone.plan.space`).
@@ -12,10 +14,15 @@ used to grow the tree has its own metric (see :mod:`armstone.plan.space`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-#: Weights on (x, y, cos theta, sin theta, s) of the authors' planner.
-AUTHORS_WEIGHTS = (1.0, 1.0, 0.3, 0.3, 0.1)
+#: The authors' weights on (x, y, cos theta, sin theta, s), applied to squared differences
+#: (TCPPBasic +RRT/Node.m: ``weights = [1 1 0.3 0.3 0.1]``, ``sqrt(sum((m.^2) .* weights))``).
+AUTHORS_NODE_WEIGHTS = (1.0, 1.0, 0.3, 0.3, 0.1)
+#: The weights of this module's norm that give the authors' distance: their square roots.
+AUTHORS_WEIGHTS = tuple(float(math.sqrt(w)) for w in AUTHORS_NODE_WEIGHTS)
 
 
 def tcpp_distance(a: np.ndarray, b: np.ndarray, weights: tuple[float, ...] = AUTHORS_WEIGHTS) -> np.ndarray:

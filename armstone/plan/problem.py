@@ -41,6 +41,9 @@ class ValiditySpec:
         Dense motion-check steps.
     track_step_m, anchor_smoothing_m, reach_extent_m, reach_step_m : float
         See :class:`TrackSettings`.
+    footprint_probe_m, footprint_probe_rad : float
+        Collision-only probes around each state: the footprint shifted this far ahead, behind,
+        left and right, and turned by +- this yaw, must be free too (0: no probes).
     branch : str
         IK branch class whose RI counts (:mod:`armstone.robot.branches`): a class name, ``"home"``
         (the class of the robot's ``q_home``) or ``"any"`` (every class, the map's plain RI).
@@ -57,6 +60,15 @@ class ValiditySpec:
     reach_extent_m: float = 1.5
     reach_step_m: float = 0.01
     branch: str = "home"
+    footprint_probe_m: float = 0.0
+    footprint_probe_rad: float = 0.0
+
+    def probes(self) -> np.ndarray:
+        """The probe offsets ``(dx, dy, dyaw)`` in the base frame, (k, 3); (0, 3) when off."""
+        m, a = self.footprint_probe_m, self.footprint_probe_rad
+        rows = ([(m, 0.0, 0.0), (-m, 0.0, 0.0), (0.0, m, 0.0), (0.0, -m, 0.0)] if m > 0 else []) + \
+            ([(0.0, 0.0, a), (0.0, 0.0, -a)] if a > 0 else [])
+        return np.array(rows, dtype=float).reshape(-1, 3)
 
     @property
     def track(self) -> TrackSettings:
@@ -87,7 +99,8 @@ def task_problems(
 ) -> dict[int, LayerProblem]:
     """:func:`layer_problem` of the given layers (all when None), by layer index."""
     chosen = range(task.n_layers) if layers is None else layers
-    return {i: layer_problem(task.layers[i], reach, footprint, spec.ri_bound, spec.track) for i in chosen}
+    return {i: layer_problem(task.layers[i], reach, footprint, spec.ri_bound, spec.track, spec.probes())
+            for i in chosen}
 
 
 @dataclass(frozen=True)
@@ -140,6 +153,7 @@ def layer_problem(
     footprint: FootprintLookup,
     ri_bound: float,
     settings: TrackSettings,
+    probes: np.ndarray | None = None,
 ) -> LayerProblem:
     """Compose isValid and the chart of one task layer.
 
@@ -152,11 +166,13 @@ def layer_problem(
         :class:`armstone.task.FootprintMap` of the whole task.
     ri_bound : float
     settings : TrackSettings
+    probes : ndarray, shape (k, 3), optional
+        Collision-only footprint probes (:class:`~armstone.plan.validity.TaskValidity`).
     """
     from armstone.task import order
 
     track = LayerTrack(layer.xyz_m, layer.s_m, settings.step_m, settings.smoothing_m)
-    validity = TaskValidity(track, reach, footprint, order(layer.index, 0.0), ri_bound)
+    validity = TaskValidity(track, reach, footprint, order(layer.index, 0.0), ri_bound, probes)
     # the heights to search at, to the search grid's step (a layer is usually one height)
     z = np.unique(np.round(layer.xyz_m[:, 2] / settings.reach_step_m) * settings.reach_step_m)
     lo, hi = reach_box(reach, z, ri_bound, settings.reach_extent_m, settings.reach_step_m, track.max_anchor_offset_m())

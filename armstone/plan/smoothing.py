@@ -27,6 +27,9 @@ class SmoothSettings:
     rate_hz : float
         Rate of the time-stamped reference.
     distance_weights : tuple of 5 floats
+    relax_sampling : {"ball", "gaussian_gap"}
+    relax_s_in_cost : bool
+        See :func:`armstone.plan.relax.relax`.
     """
 
     shortcut_passes: int = 1
@@ -35,6 +38,8 @@ class SmoothSettings:
     relax_passes: int = 10
     rate_hz: float = 30.0
     distance_weights: tuple[float, float, float, float, float] = AUTHORS_WEIGHTS
+    relax_sampling: str = "ball"
+    relax_s_in_cost: bool = True
 
 
 def smoothing_rng(seed: int, layer: int) -> np.random.Generator:
@@ -76,7 +81,7 @@ def smooth_layer(
     short = shortcut(nodes, checker, rng, passes=settings.shortcut_passes)
     t1 = time.perf_counter()
     relaxed, info = relax(short, checker, rng, settings.relax_radius, settings.relax_samples, settings.relax_passes,
-                          settings.distance_weights)
+                          settings.distance_weights, settings.relax_sampling, settings.relax_s_in_cost)
     t2 = time.perf_counter()
     w = settings.distance_weights
     stats = {

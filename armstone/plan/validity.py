@@ -87,6 +87,10 @@ class TaskValidity:
     ri_bound : float
         Smallest acceptable RI (dimensionless, 0..1), of the map's ``"print"`` set (nozzle-down
         poses, yaw free), the set its scalar lookup reads.
+    probes : ndarray, shape (k, 3), optional
+        Collision-only probes ``(dx, dy, dyaw)`` in the base frame: the footprint must also be free
+        at each probe pose (the authors' planner: +-3 cm ahead, behind, left and right and
+        +-0.03 rad, ``to6FakesAround`` in TCPPBasic +RRT/Node.m, used by ``isValid7``).
     """
 
     def __init__(
@@ -96,6 +100,7 @@ class TaskValidity:
         footprint: FootprintLookup,
         order_at_s0: float,
         ri_bound: float,
+        probes: np.ndarray | None = None,
     ) -> None:
         self.track = track
         self.reach = reach
@@ -105,12 +110,31 @@ class TaskValidity:
         self._ri = reach.ri_scalar
         self._fo = footprint.first_order_scalar
         self._p = track.point_scalar
+        self.probes = np.zeros((0, 3)) if probes is None else np.asarray(probes, dtype=float).reshape(-1, 3)
+        self._probes = [tuple(map(float, r)) for r in self.probes]
 
     def is_valid(self, x: float, y: float, theta: float, s: float) -> bool:
         px, py, pz = self._p(s)
         if self._ri(px, py, pz, x, y, theta) < self.ri_bound:
             return False
-        return self._fo(x, y, theta) >= self.order_at_s0 + s
+        need = self.order_at_s0 + s
+        if self._fo(x, y, theta) < need:
+            return False
+        if self._probes:
+            c, sn = math.cos(theta), math.sin(theta)
+            for dx, dy, dyaw in self._probes:
+                if self._fo(x + c * dx - sn * dy, y + sn * dx + c * dy, theta + dyaw) < need:
+                    return False
+        return True
+
+    def _first_order(self, states: np.ndarray) -> np.ndarray:
+        """Print order of the earliest material under the footprint and under every probe, (n,)."""
+        x, y, th = states[:, 0], states[:, 1], states[:, 2]
+        first = self.footprint.first_order(x, y, th)
+        c, sn = np.cos(th), np.sin(th)
+        for dx, dy, dyaw in self._probes:
+            first = np.minimum(first, self.footprint.first_order(x + c * dx - sn * dy, y + sn * dx + c * dy, th + dyaw))
+        return first
 
     def valid_many(self, states: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float).reshape(-1, 4)
@@ -118,8 +142,7 @@ class TaskValidity:
         idx = np.flatnonzero(ok)
         if len(idx):
             sub = states[idx]
-            first = self.footprint.first_order(sub[:, 0], sub[:, 1], sub[:, 2])
-            ok[idx] = first >= self.order_at_s0 + sub[:, 3]
+            ok[idx] = self._first_order(sub) >= self.order_at_s0 + sub[:, 3]
         return ok
 
     def reasons(self, states: np.ndarray) -> np.ndarray:
@@ -129,8 +152,7 @@ class TaskValidity:
         if len(states) == 0:
             return out
         out[self.ri(states) < self.ri_bound] |= REACH
-        first = self.footprint.first_order(states[:, 0], states[:, 1], states[:, 2])
-        out[first < self.order_at_s0 + states[:, 3]] |= COLLISION
+        out[self._first_order(states) < self.order_at_s0 + states[:, 3]] |= COLLISION
         return out
 
     def ri(self, states: np.ndarray) -> np.ndarray:

@@ -39,11 +39,14 @@ class RegionsConfig(StageConfig):
         "wherever the relaxed path lies on the RI bound (12.5 % of bowtie layer 3); each side's own "
         "validated increment keeps the region's guarantee)",
     )
+    ri_bound: float | None = Field(None, ge=0, le=1, description="smallest RI that counts as valid while growing the regions; null = the plan's (tcpp validity.ri_bound, 0.4). The authors' entry point lowers it to 0.3 for the regions (TCPPBasic +RRT/entry_point.m, scene.iriThreshold = 0.3). Chosen here: the plan's, so the MPC's region never admits base poses the plan itself would call unreachable")
     plot: bool = Field(True, description="write layer<L>/regions.png (Fig. 6)")
     plot_dpi: int = Field(120, ge=30, description="PNG resolution")
 
 
 def run(ctx: StageContext[RegionsConfig]) -> dict[str, float]:
+    from dataclasses import replace
+
     from armstone.plan.problem import ValiditySpec
     from armstone.plan.reference import BaseReference
     from armstone.plan.regions import feasible_regions
@@ -52,6 +55,8 @@ def run(ctx: StageContext[RegionsConfig]) -> dict[str, float]:
     cfg = ctx.config
     smooth = ctx.input("smooth")
     spec = ValiditySpec.load(smooth.path("validity.json"))
+    if cfg.ri_bound is not None:
+        spec = replace(spec, ri_bound=cfg.ri_bound)
     inputs = load_plan_inputs(input_paths(ctx), spec)
     task, model = inputs.task, inputs.model
     metrics: dict[str, float] = {}

@@ -12,6 +12,8 @@ Per layer (checkpointed unit): ``layer<L>/reference.npz`` (:class:`armstone.plan
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field
 
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
@@ -26,8 +28,10 @@ class SmoothConfig(StageConfig):
     relax_radius: float = Field(0.05, gt=0, description="relax sampling radius about each node, in m for x, y, s and rad for theta (paper Sec. IV-A: 0.05)")
     relax_samples: int = Field(15, ge=1, description="m, relax candidates per node and pass (paper Sec. IV-A: 15)")
     relax_passes: int = Field(10, ge=0, description="relax passes (paper Sec. IV-A: ten)")
+    relax_sampling: Literal["ball", "gaussian_gap"] = Field("ball", description="relax candidates: 'ball', uniform in the 4-ball of radius relax_radius about the node with s_{i-1} < s* < s_{i+1} (paper Sec. IV-A's text), or 'gaussian_gap', x, y, theta normal with std relax_radius and s* uniform over the whole gap (the authors' code, TCPPBasic +RRT/teb_like_smooth.m). Chosen here: the paper's text, which the paper's results are described by")
+    relax_s_in_cost: bool = Field(True, description="whether the distances in Eq. 5's cost include the s term (the paper's dist); the authors' code drops it (teb_like_smooth.m get_costs: sqrt(dist^2 - w_s ds^2))")
     rate_hz: Hertz = Field(30.0, gt=0, description="rate of the time-stamped base reference, Hz (paper Sec. III-B: the MPC runs at 30 Hz)")
-    distance_weights: tuple[float, float, float, float, float] = Field((1.0, 1.0, 0.3, 0.3, 0.1), description="the planner's distance in Eq. 5, weights on x, y, cos theta, sin theta, s (the authors' planner)")
+    distance_weights: tuple[float, float, float, float, float] = Field((1.0, 1.0, 0.5477225575051661, 0.5477225575051661, 0.31622776601683794), description="the planner's distance in Eq. 5: || w * difference || with weights w on x, y, cos theta, sin theta, s; the default, the square roots of the authors' (1, 1, 0.3, 0.3, 0.1), gives the authors' sqrt(sum w d^2) (TCPPBasic +RRT/Node.m)")
     clearance_step_m: Metres = Field(0.2, gt=0, description="exact clearance to printed material is measured at states this far apart in s and base position, m (chosen here: the exact query costs milliseconds a pose; contact itself is checked at every motion-check state)")
     clearance_max_m: Metres = Field(0.3, gt=0, description="clearance is reported up to this cap, m (chosen here)")
     plot: bool = Field(True, description="write layer<L>/reference.png")
@@ -46,7 +50,7 @@ def run(ctx: StageContext[SmoothConfig]) -> dict[str, float]:
     inputs = load_plan_inputs(input_paths(ctx), spec)
     task, model = inputs.task, inputs.model
     settings = SmoothSettings(cfg.shortcut_passes, cfg.relax_radius, cfg.relax_samples, cfg.relax_passes, cfg.rate_hz,
-                              tuple(cfg.distance_weights))
+                              tuple(cfg.distance_weights), cfg.relax_sampling, cfg.relax_s_in_cost)
     paths = {L: BasePath.load(tcpp.path(f"layer{L}/nodes.npz")) for L in range(task.n_layers)}
     metrics: dict[str, float] = {}
     with ctx.progress.task("layers", total=task.n_layers, unit="layer") as bar:

@@ -30,6 +30,8 @@ class ValidityConfig(StageConfig):
 
     ri_bound: float = Field(0.4, ge=0, le=1, description="smallest RI of the print point seen from the base, print (nozzle-down) set (the authors' planner: 0.4)")
     footprint_margin_m: Metres = Field(0.02, ge=0, description="added to each side of the base box when checking it against printed material, m (chosen here: room for tracking error; the footprint map adds up to its slack_m more, conservatively)")
+    footprint_probe_m: Metres = Field(0.0, ge=0, description="collision-only probes: the footprint shifted this far ahead, behind, left and right must be free too, m; 0 = none (the authors' planner: 0.03, TCPPBasic +RRT/Node.m to6FakesAround; chosen here 0: the 2 cm margin already holds the MPC's centimetre base deviations, and the probes shrink the valid set four ways at once)")
+    footprint_probe_rad: Radians = Field(0.0, ge=0, description="collision-only probes: the footprint turned by +- this yaw must be free too, rad; 0 = none (the authors' planner: 0.03)")
     footprint_resolution_m: Metres = Field(0.01, gt=0, description="cell side of the footprint map, m (chosen here: the map's default; 6 cm slack at most)")
     footprint_yaw_bins: int = Field(90, ge=1, description="heading bins of the footprint map over [0, pi) (chosen here: 2 deg bins, the map's default)")
     motion_resolution_m: Metres = Field(0.02, gt=0, description="dense motion checks: largest step in base position and in s between checked states, m (chosen here: below the 2.5 cm voxel of the reachability map)")
@@ -59,7 +61,7 @@ class PlannerConfig(StageConfig):
     weight_s: float = Field(0.1, gt=0, description="chart metric weight on s (the authors' weight on s)")
     weight_offset: float = Field(1.0, gt=0, description="chart metric weight on the base offset q, per m (the authors' weight on x, y)")
     weight_yaw: float = Field(0.3, gt=0, description="chart metric weight on the relative yaw psi, per rad (the authors' weight on cos/sin theta)")
-    distance_weights: tuple[float, float, float, float, float] = Field((1.0, 1.0, 0.3, 0.3, 0.1), description="the authors' distance weights on x, y, cos theta, sin theta, s: RRT*'s path cost and the reported length (the authors' planner)")
+    distance_weights: tuple[float, float, float, float, float] = Field((1.0, 1.0, 0.5477225575051661, 0.5477225575051661, 0.31622776601683794), description="RRT*'s path cost and the reported length: || w * difference || with weights w on x, y, cos theta, sin theta, s; the default, the square roots of the authors' (1, 1, 0.3, 0.3, 0.1), gives the authors' sqrt(sum w d^2) (TCPPBasic +RRT/Node.m)")
     objective: Literal["tcpp", "chart"] = Field("tcpp", description="RRT*'s cost: the authors' distance between base states, or OMPL's chart path length")
     graph_growth: float = Field(2.0, ge=1, description="after the first solution keep going until the graph has this many times its size (paper Sec. IV-A: doubled)")
     time_limit_s: Seconds = Field(300.0, gt=0, description="planning time limit per layer, s (chosen here: 10x the 30 s target for a bowtie layer)")
@@ -113,6 +115,7 @@ def validity_spec(cfg: ValidityConfig):
         resolution_m=cfg.motion_resolution_m, resolution_rad=cfg.motion_resolution_rad,
         track_step_m=cfg.track_step_m, anchor_smoothing_m=cfg.anchor_smoothing_m,
         reach_extent_m=cfg.reach_extent_m, reach_step_m=cfg.reach_step_m, branch=cfg.branch,
+        footprint_probe_m=cfg.footprint_probe_m, footprint_probe_rad=cfg.footprint_probe_rad,
     )
 
 

@@ -6,6 +6,8 @@ seed: 0
 validity:                     # isValid(b) = reach to p(s) and a footprint off earlier material
   ri_bound: 0.4               # the authors' planner
   footprint_margin_m: 0.02    # per side, on top of the 0.8 m x 0.62 m base box (Sec. III-A)
+  footprint_probe_m: 0.0      # no collision-only probes (the authors: 0.03; see configs/tcpp/paper.yaml)
+  footprint_probe_rad: 0.0
   footprint_resolution_m: 0.01
   footprint_yaw_bins: 90
   motion_resolution_m: 0.02   # dense motion checks: base position and s ...
@@ -28,7 +30,10 @@ planner:                      # OMPL RRT* over the chart (s, base offset, relati
   weight_s: 0.1               # chart metric weights, after the authors' 0.1 on s ...
   weight_offset: 1.0          # ... 1 on x, y ...
   weight_yaw: 0.3             # ... and 0.3 on cos/sin theta
-  distance_weights: [1.0, 1.0, 0.3, 0.3, 0.1]   # the authors' distance: RRT*'s cost, Eq. 5
+  # RRT*'s cost: || w * difference || on (x, y, cos theta, sin theta, s); these are the square
+  # roots of the authors' (1, 1, 0.3, 0.3, 0.1), so the cost is their sqrt(sum w d^2)
+  # (TCPPBasic +RRT/Node.m). Today's earlier [1, 1, 0.3, 0.3, 0.1] weighed s 10x less.
+  distance_weights: [1.0, 1.0, 0.5477225575051661, 0.5477225575051661, 0.31622776601683794]
   objective: tcpp
   graph_growth: 2.0           # "until the size of the underlying graph has doubled"
   time_limit_s: 300           # per layer

@@ -53,3 +53,25 @@ def test_unknown_keys_and_bad_units_are_refused():
     assert TcppConfig.model_validate({"validity": {"motion_resolution_m": "2 cm"}}).validity.motion_resolution_m == 0.02
     with pytest.raises(ValueError):
         TcppConfig.model_validate({"validity": {"motion_resolution_m": "2 s"}})
+
+
+@pytest.mark.parametrize("path, model", [("paper.yaml", TcppConfig), ("smooth-paper.yaml", SmoothConfig),
+                                         ("regions-paper.yaml", RegionsConfig)])
+def test_the_paper_preset_files_load_and_differ_from_the_defaults(path, model):
+    data = yaml.safe_load((ROOT / "configs" / "tcpp" / path).read_text())
+    cfg = model.model_validate(data)
+    assert cfg != model()
+
+
+def test_the_paper_preset_carries_the_authors_numbers():
+    load = lambda name: yaml.safe_load((ROOT / "configs" / "tcpp" / name).read_text())  # noqa: E731
+    t = TcppConfig.model_validate(load("paper.yaml"))
+    assert t.validity.footprint_margin_m == 0.075 and t.validity.footprint_probe_m == 0.03
+    assert t.validity.footprint_probe_rad == 0.03 and t.validity.ri_bound == 0.4
+    s = SmoothConfig.model_validate(load("smooth-paper.yaml"))
+    assert s.relax_sampling == "gaussian_gap" and not s.relax_s_in_cost
+    r = RegionsConfig.model_validate(load("regions-paper.yaml"))
+    assert r.shape == "symmetric" and r.ri_bound == 0.3 and r.cap_m == 0.225
+    pipe = yaml.safe_load((ROOT / "pipelines" / "bowtie-paper.yaml").read_text())
+    assert pipe["stages"]["plan"]["config"] == "configs/tcpp/paper.yaml"
+    assert {"include": "configs/mpc/paper.yaml", "at": "mpc"} in pipe["stages"]["simulate"]["config"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armstone.plan.distance import AUTHORS_WEIGHTS, path_length, tcpp_distance
+from armstone.plan.distance import AUTHORS_NODE_WEIGHTS, AUTHORS_WEIGHTS, path_length, tcpp_distance
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -23,17 +23,18 @@ def test_forward_distance_is_the_weighted_norm_of_the_embedding(seed):
     rng = np.random.default_rng(seed)
     a = rng.normal(size=(200, 4))
     b = a + np.abs(rng.normal(size=(200, 4)))
-    w = np.array(AUTHORS_WEIGHTS)
+    w = np.array(AUTHORS_NODE_WEIGHTS)
     emb = lambda q: np.stack([q[:, 0], q[:, 1], np.cos(q[:, 2]), np.sin(q[:, 2]), q[:, 3]], axis=1)  # noqa: E731
-    want = np.linalg.norm(w * (emb(b) - emb(a)), axis=1)
+    want = np.sqrt(np.sum(w * (emb(b) - emb(a)) ** 2, axis=1))  # TCPPBasic +RRT/Node.m dist
     assert np.allclose(tcpp_distance(a, b), want)
-    # a full turn of yaw costs nothing; the distance of a pure s step is 0.1 * ds
+    assert np.allclose(tcpp_distance(a, b, tuple(w)), np.linalg.norm(w * (emb(b) - emb(a)), axis=1))
+    # a full turn of yaw costs nothing; the distance of a pure s step is sqrt(0.1) * ds
     c = b.copy()
     c[:, 2] += 2 * np.pi
     assert np.allclose(tcpp_distance(a, c), tcpp_distance(a, b))
     pure = a.copy()
     pure[:, 3] += 2.0
-    assert np.allclose(tcpp_distance(a, pure), 0.2)
+    assert np.allclose(tcpp_distance(a, pure), 2.0 * np.sqrt(0.1))
 
 
 def test_triangle_inequality_forwards():
@@ -46,8 +47,16 @@ def test_triangle_inequality_forwards():
 
 def test_path_length_sums_edges_and_is_infinite_when_s_stalls():
     nodes = np.array([[0, 0, 0, 0], [1, 0, 0, 1], [1, 1, 0, 2.0]])
-    assert path_length(nodes) == pytest.approx(2 * np.hypot(1.0, 0.1))
+    assert path_length(nodes) == pytest.approx(2 * np.sqrt(1.0 + 0.1))  # sqrt(1 * 1^2 + 0.1 * 1^2) an edge
     nodes[2, 3] = 1.0
     assert np.isinf(path_length(nodes))
     with pytest.raises(ValueError):
         tcpp_distance(nodes[0], nodes[1], weights=(1, 1, 1))
+
+
+def test_stage_defaults_are_the_authors_distance():
+    from armstone.stages.smooth import SmoothConfig
+    from armstone.stages.tcpp import TcppConfig
+
+    assert np.allclose(TcppConfig().planner.distance_weights, AUTHORS_WEIGHTS)
+    assert np.allclose(SmoothConfig().distance_weights, AUTHORS_WEIGHTS)

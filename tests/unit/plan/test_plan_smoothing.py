@@ -99,3 +99,31 @@ def test_planned_path_smooths_into_a_valid_shorter_path(corridor, planned):
     out, _ = relax(out, checker, np.random.default_rng(0))
     assert checker.check_path(out)
     assert path_length(out) <= path_length(planned.nodes) + 1e-9
+
+
+def test_the_authors_relax_samples_s_over_the_whole_gap_and_leaves_s_out_of_the_cost(corridor):
+    from armstone.plan.relax import _gaussian_gap
+
+    rng = np.random.default_rng(11)
+    centre = np.array([1.0, 2.0, 0.3, 5.0])
+    pts = _gaussian_gap(centre, 0.05, 4.0, 7.0, 4000, rng)
+    assert np.all((pts[:, 3] > 4.0) & (pts[:, 3] < 7.0))
+    assert pts[:, 3].min() < 4.05 and pts[:, 3].max() > 6.95  # the whole gap, not a ball about s_i
+    assert np.allclose(pts[:, :3].std(axis=0), 0.05, rtol=0.1)
+    assert np.allclose(pts[:, :3].mean(axis=0), centre[:3], atol=0.005)
+    # without the s term, a pure s shift of the middle node costs nothing in the velocity term
+    a, b, c = np.zeros(4), np.array([0.1, 0.0, 0.0, 1.0]), np.array([0.2, 0.0, 0.0, 2.0])
+    w = (1.0, 1.0, 0.3, 0.3, 0.1)
+    assert relax_cost(a, b, c, w, s_in_cost=False)[0] == pytest.approx(2 * 0.1 / 2.0)
+    assert relax_cost(a, b, c, w, s_in_cost=True)[0] > relax_cost(a, b, c, w, s_in_cost=False)[0]
+    assert relax_cost(a, b, c, w, s_in_cost=False)[0] == pytest.approx(relax_cost(a, b, c, (1, 1, 0.3, 0.3, 0.0))[0])
+    # and the whole pass keeps TCPP's guarantees
+    problem, checker = corridor
+    nodes = _jagged(problem, checker, np.random.default_rng(3), k=25)
+    out, info = relax(nodes, checker, np.random.default_rng(4), radius=0.05, samples=15, passes=10,
+                      sampling="gaussian_gap", s_in_cost=False)
+    assert info["moves"] > 0 and info["cost_after"] < info["cost_before"]
+    assert np.array_equal(out[[0, -1]], nodes[[0, -1]]) and np.all(np.diff(out[:, 3]) > 0)
+    assert checker.check_path(out)
+    with pytest.raises(ValueError, match="sampling"):
+        relax(nodes, checker, np.random.default_rng(4), sampling="cube")

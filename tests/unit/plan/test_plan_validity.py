@@ -104,3 +104,27 @@ def test_unwrap_takes_the_short_way():
     assert np.all(np.abs(np.diff(out[:, 2])) < math.pi)
     assert np.allclose(np.cos(out[:, 2] - nodes[:, 2]), 1.0)
     assert wrap_angle(math.pi) == pytest.approx(-math.pi)
+
+
+def test_footprint_probes_shrink_the_valid_set_to_states_whose_probes_are_free(corridor):
+    from armstone.plan.problem import ValiditySpec
+    from armstone.plan.validity import TaskValidity
+
+    problem, _ = corridor
+    v = problem.validity
+    probes = ValiditySpec(footprint_probe_m=0.03, footprint_probe_rad=0.03).probes()
+    assert probes.shape == (6, 3) and ValiditySpec().probes().shape == (0, 3)
+    probed = TaskValidity(v.track, v.reach, v.footprint, v.order_at_s0, v.ri_bound, probes)
+    rng = np.random.default_rng(5)
+    states = _random_states(problem, rng, 3000)
+    plain, with_probes = v.valid_many(states), probed.valid_many(states)
+    assert np.array_equal(with_probes, [probed.is_valid(*b) for b in states])
+    assert not np.any(with_probes & ~plain)  # a subset
+    assert np.any(plain & ~with_probes)  # and a strict one near the material
+    flags = probed.reasons(states)
+    assert np.array_equal(flags == 0, with_probes)
+    ok = states[with_probes]
+    c, s = np.cos(ok[:, 2]), np.sin(ok[:, 2])
+    for dx, dy, dyaw in probes:  # every probe pose of a valid state is off earlier material
+        first = v.footprint.first_order(ok[:, 0] + c * dx - s * dy, ok[:, 1] + s * dx + c * dy, ok[:, 2] + dyaw)
+        assert np.all(first >= v.order_at_s0 + ok[:, 3])

@@ -1,0 +1,65 @@
+# The `paper` preset of the tcpp stage: the planner as the paper and the authors' code
+# (JuliusSustarevas/TCPPBasic) have it, wherever armstone's default differs. Used by
+# pipelines/bowtie-paper.yaml; every other value is configs/tcpp/default.yaml's.
+seed: 0
+
+validity:                     # isValid(b) = reach to p(s) and a footprint off earlier material
+  ri_bound: 0.4               # TCPPBasic +RRT/entry_point.m: scene.iriThreshold = 0.4 while planning
+  # TCPPBasic +RRT/AsRobot.m: bb = [0.8 + 0.15, 0.62 + 0.15] / 2, 7.5 cm added on each side
+  footprint_margin_m: 0.075
+  # TCPPBasic +RRT/Node.m to6FakesAround (c = 0.03) checked by Scene.m isValid7: the footprint
+  # 3 cm ahead, behind, left and right and turned by +-0.03 rad must be collision-free too
+  footprint_probe_m: 0.03
+  footprint_probe_rad: 0.03
+  footprint_resolution_m: 0.01
+  footprint_yaw_bins: 90
+  motion_resolution_m: 0.02   # dense motion checks: base position and s ...
+  motion_resolution_rad: 0.02 # ... and yaw
+  anchor_smoothing_m: 0.25    # the planning chart follows p(s) smoothed over a few infill zig-zags
+  track_step_m: 0.0025        # the task's 2.5 mm sampling (Sec. VI)
+  reach_extent_m: 1.5
+  reach_step_m: 0.01
+  # IK branch class the robot prints in (armstone.robot.branches): only its RI counts. 'home' is
+  # the class of the robot's q_home (front-up-pos for configs/robot/armstone.yaml). Chosen here:
+  # the MPC cannot change branch while a layer prints, so RI that only another branch reaches is
+  # unusable (bowtie layer 4 started over the shoulder under 'any'); the authors' planner has no
+  # branch information (TCPPBasic +RRT/Scene.m isIRM).
+  # Not the authors' (their planner has no IK branch information, i.e. 'any'), kept: under 'any'
+  # bowtie layer 4 is planned through RI only another branch reaches, which the MPC cannot follow.
+  branch: home
+
+planner:                      # OMPL RRT* over the chart (s, base offset, relative yaw)
+  range: 1.0
+  goal_bias: 0.05
+  rewire_factor: 1.1
+  weight_s: 0.1               # chart metric weights, after the authors' 0.1 on s ...
+  weight_offset: 1.0          # ... 1 on x, y ...
+  weight_yaw: 0.3             # ... and 0.3 on cos/sin theta
+  # RRT*'s cost: || w * difference || on (x, y, cos theta, sin theta, s); these are the square
+  # roots of the authors' (1, 1, 0.3, 0.3, 0.1), so the cost is their sqrt(sum w d^2)
+  # (TCPPBasic +RRT/Node.m). Today's earlier [1, 1, 0.3, 0.3, 0.1] weighed s 10x less.
+  distance_weights: [1.0, 1.0, 0.5477225575051661, 0.5477225575051661, 0.31622776601683794]
+  objective: tcpp
+  graph_growth: 2.0           # "until the size of the underlying graph has doubled"
+  time_limit_s: 300           # per layer
+  start_samples: 16
+  goal_samples: 64
+  sample_batch: 512
+  sample_batches: 8
+  precheck_step_m: 0.1
+  precheck_samples: 1
+  frontier_scan_m: 1.0
+
+transit:                      # the drive between layers, through free floor
+  time_limit_s: 30
+  range_m: 0.5
+  margin_m: 1.5
+  shortcut_passes: 3
+
+checks:                       # the dense check of each finished path
+  clearance_step_m: 0.2
+  clearance_max_m: 0.3
+
+plot:
+  enabled: true
+  dpi: 120
