@@ -1,8 +1,10 @@
 """Error sources of the arm seen on the Armstone hardware (paper Sec. V).
 
 - :class:`ArmSag`: the end effector is lower the further the arm stretches from the base (frame and
-  front-axle load): about 4 mm at full stretch. The joint encoders do not see it, so the controller
-  cannot correct it; it moves the true nozzle, hence the deposited bead.
+  front-axle load): about 4 mm at full stretch. The load that lowers it also pitches the base, so
+  the nozzle tilts with it (a few mrad at full stretch, about the horizontal axis across the
+  stretch), which shows in roll and pitch as well as in z. The joint encoders do not see it, so the
+  controller cannot correct it; it moves the true nozzle, hence the deposited bead.
 - :class:`JointJitter`: the xArm firmware renders low joint speeds unevenly, visible as vertical
   oscillation (0.6 mm mean, 1.9 mm max end-effector error in straight-line tests with the base
   still). Modelled as a band-limited random offset added to each joint's servo setpoint, scaled
@@ -16,29 +18,61 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armstone.robot.rotations import quat_wxyz_multiply
+
 
 @dataclass(frozen=True)
 class ArmSag:
-    """Vertical drop of the nozzle growing with the arm's horizontal stretch.
+    """Drop and tilt of the nozzle growing with the arm's horizontal stretch.
 
-    The drop is ``-max_drop_m * clip((rho - near_m) / (far_m - near_m), 0, 1)`` where ``rho`` is the
-    horizontal distance from the arm's base axis to the nozzle: linear in the load moment, which is
-    linear in the stretch.
+    With ``f = clip((rho - near_m) / (far_m - near_m), 0, 1)``, ``rho`` the horizontal distance from
+    the arm's base axis to the nozzle (the load moment is linear in it), the nozzle is
+    ``max_drop_m * f`` lower and its frame is turned by ``max_tilt_rad * f`` about the horizontal
+    axis ``z x u`` (``u`` the unit stretch direction), the turn that lowers what lies ahead along
+    ``u``: the base pitching toward the stretch.
     """
 
     enabled: bool
     max_drop_m: float
     near_m: float
     far_m: float
+    max_tilt_rad: float = 0.0
+
+    def _fraction(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[float, float, float]:
+        dx, dy = float(nozzle_xy[0] - world2arm_xy[0]), float(nozzle_xy[1] - world2arm_xy[1])
+        rho = math.hypot(dx, dy)
+        frac = min(max((rho - self.near_m) / (self.far_m - self.near_m), 0.0), 1.0)
+        return frac, dx, dy
 
     def drop_m(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> float:
         """Drop (a negative z offset), m, for the arm base at ``world2arm_xy`` (2,) and the nozzle
         at ``nozzle_xy`` (2,), both in the world."""
         if not self.enabled or self.max_drop_m == 0.0:
             return 0.0
-        rho = math.hypot(float(nozzle_xy[0] - world2arm_xy[0]), float(nozzle_xy[1] - world2arm_xy[1]))
-        frac = (rho - self.near_m) / (self.far_m - self.near_m)
-        return -self.max_drop_m * min(max(frac, 0.0), 1.0)
+        return -self.max_drop_m * self._fraction(world2arm_xy, nozzle_xy)[0]
+
+    def tilt(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[np.ndarray, float]:
+        """Axis (3,) and angle, rad, of the nozzle's tilt (a world-frame rotation); angle 0 when off."""
+        if not self.enabled or self.max_tilt_rad == 0.0:
+            return np.array([1.0, 0.0, 0.0]), 0.0
+        frac, dx, dy = self._fraction(world2arm_xy, nozzle_xy)
+        rho = math.hypot(dx, dy)
+        if rho < 1e-9:
+            return np.array([1.0, 0.0, 0.0]), 0.0
+        return np.array([-dy / rho, dx / rho, 0.0]), self.max_tilt_rad * frac
+
+    def apply(self, world2arm_xy: np.ndarray, nozzle_pose: np.ndarray) -> np.ndarray:
+        """The sagged nozzle pose ``(x, y, z, qw, qx, qy, qz)`` (7,) of a true one: dropped and tilted."""
+        out = np.array(nozzle_pose, dtype=np.float64)
+        if not self.enabled:
+            return out
+        out[2] += self.drop_m(world2arm_xy, out[:2])
+        axis, angle = self.tilt(world2arm_xy, out[:2])
+        if angle != 0.0:
+            h = 0.5 * angle
+            turn = np.concatenate([[math.cos(h)], math.sin(h) * axis])
+            out[3:] = quat_wxyz_multiply(turn, out[3:])
+        return out
 
 
 class JointJitter:

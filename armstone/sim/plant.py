@@ -154,7 +154,7 @@ class Plant:
             x, y, th = self._pose
             c, s = math.cos(th), math.sin(th)
             mx, my = self._arm_xy
-            ee[2] += self.sag.drop_m((x + c * mx - s * my, y + s * mx + c * my), ee[:2])
+            ee = self.sag.apply((x + c * mx - s * my, y + s * mx + c * my), ee)
         return PlantState(np.array(self._pose), np.array(v_true), np.array(v_odom), q, ee, limit_hit)
 
     def close(self) -> None:

@@ -55,12 +55,13 @@ class DriveLagConfig(StageConfig):
 
 
 class SagConfig(StageConfig):
-    """The end effector is lower at full arm stretch (paper Sec. V: about 4 mm)."""
+    """The end effector is lower, and tilted, at full arm stretch (paper Sec. V: about 4 mm lower)."""
 
     enabled: bool = Field(True, description="simulate it")
     max_drop_m: Metres = Field(0.004, ge=0, description="drop at full stretch, m (paper Sec. V)")
-    near_m: Metres = Field(0.2, ge=0, description="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest print point the mount reaches, configs/robot/armstone.yaml)")
-    far_m: Metres = Field(0.75, gt=0, description="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches)")
+    near_m: Metres = Field(0.25, ge=0, description="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest floor point with RI >= 0.4 ahead of the base's front face for configs/robot/armstone.yaml, whose arm axis is 0.225 m behind that face; 0.2 before issue 13's mount)")
+    far_m: Metres = Field(0.75, gt=0, description="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches, 0.72 m with RI >= 0.4 in the 5 cm map)")
+    max_tilt_rad: Radians = Field(0.005, ge=0, description="tilt of the nozzle at full stretch about the horizontal axis across the stretch, rad: the base pitching toward the arm's load (chosen here: the 4 mm drop over the 0.6 m from the front wheel axle, x = 0.3215 m in the authors' as_description/robots/as.generated.urdf, to the nozzle at full stretch is 6.7 mrad of pitch if it all came from the base; part of it is the arm's own flex, so 5 mrad)")
 
 
 class JitterConfig(StageConfig):

@@ -23,11 +23,12 @@ errors:
   drive_lag:              # the wheels' speed loop
     enabled: true
     response_time_s: 0.05
-  sag:                    # EE about 4 mm lower at full stretch (Sec. V)
+  sag:                    # EE about 4 mm lower at full stretch (Sec. V), and tilted with it
     enabled: true
     max_drop_m: 0.004
-    near_m: 0.2
+    near_m: 0.25          # the closest floor print point of the mount (0.225 m to the front face)
     far_m: 0.75
+    max_tilt_rad: 0.005   # base pitch at full stretch (chosen here; `armstone stages simulate`)
   jitter:                 # xArm low-speed jitter: 0.6 mm mean, 1.9 mm max EE error, base still (Sec. V)
     enabled: true
     amplitude_rad: [2.9e-4, 1.45e-3, 1.45e-3, 2.9e-4, 1.45e-3, 2.9e-4]

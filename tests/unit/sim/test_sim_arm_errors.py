@@ -21,6 +21,38 @@ def test_sag_grows_linearly_from_near_to_far():
     assert ArmSag(False, 0.004, 0.2, 0.75).drop_m(arm, arm + [0.75, 0]) == 0.0
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_sag_tilts_the_nozzle_toward_the_stretch_and_shows_in_roll_pitch(seed):
+    from armstone.evaluate.orientation import roll_pitch_errors, tilt_error
+    from armstone.robot.rotations import matrix_from_quat_wxyz
+
+    rng = np.random.default_rng(seed)
+    sag = ArmSag(True, 0.004, 0.2, 0.75, max_tilt_rad=0.005)
+    arm = rng.normal(size=2)
+    down = np.array([0.0, 1.0, 0.0, 0.0])  # nozzle z along world -z
+    for _ in range(20):
+        rho, ang = rng.uniform(0.0, 1.2), rng.uniform(-np.pi, np.pi)
+        u = np.array([np.cos(ang), np.sin(ang)])
+        pose = np.concatenate([arm + rho * u, [0.05], down])
+        out = sag.apply(arm, pose)
+        frac = min(max((rho - 0.2) / 0.55, 0.0), 1.0)
+        assert out[2] - pose[2] == pytest.approx(-0.004 * frac, abs=1e-12)
+        assert np.allclose(out[:2], pose[:2])
+        assert np.linalg.norm(out[3:]) == pytest.approx(1.0)
+        # the nozzle axis (world -z before) turns by the tilt, its tip end swinging back under the
+        # arm: the frame turns the way that lowers what lies ahead along u
+        z_axis = matrix_from_quat_wxyz(out[3:])[:, 2]
+        assert float(tilt_error(down[None], out[None, 3:])[0]) == pytest.approx(0.005 * frac, abs=1e-9)
+        if frac > 0:
+            assert np.dot(z_axis[:2], u) < 0 and abs(np.cross(np.append(u, 0), z_axis)[2]) < 1e-9
+        roll, pitch = roll_pitch_errors(down[None], out[None, 3:])
+        assert np.hypot(roll[0], pitch[0]) == pytest.approx(0.005 * frac, rel=1e-3, abs=1e-9)
+    off = ArmSag(True, 0.004, 0.2, 0.75)  # no tilt configured: only the drop
+    pose = np.concatenate([arm + [0.75, 0.0], [0.05], down])
+    assert np.allclose(off.apply(arm, pose)[3:], down)
+    assert np.allclose(ArmSag(False, 0.004, 0.2, 0.75, 0.005).apply(arm, pose), pose)
+
+
 def test_jitter_reaches_its_stationary_amplitude():
     amp = np.array([1e-4, 8e-4, 8e-4, 1e-4, 8e-4, 1e-4])
     jit = JointJitter(True, amp, 3.0, 0.3, 0.2, 0.01, np.random.default_rng(0))
