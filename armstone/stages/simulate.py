@@ -310,6 +310,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     from armstone.sim.layer_log import LogRates
     from armstone.sim.timeline import rate_ticks
     from armstone.robot.branches import branch_classes
+    from armstone.robot.kinematics import ArmKinematics
     from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
     from armstone.sim.session import write_layer_files
     from armstone.task.layer import ORDER_STRIDE
@@ -331,7 +332,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier) -
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
-    m |= branch_metrics(branch_classes(model.arm_kinematics(), trace.q))
+    m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(timings)
     written = sum(timings.values())

@@ -14,6 +14,7 @@ from armstone.reach.build import MapSettings, build_reachability_map, diverse_se
 from armstone.reach.layers import shared_seeds
 from armstone.reach.orientations import orientation_matrices
 from armstone.robot.hulls import HullSet, exact_contact
+from armstone.robot.kinematics import ArmKinematics
 from armstone.robot.proxies import CapsuleSet
 
 from reach_test_paths import ROOT, SMALL
@@ -23,7 +24,7 @@ def brute_force_ri(model, rm, which, voxel, rng, seeds=48, branch=None):
     """RI of one voxel from scratch: every (direction, yaw) turned to the voxel's azimuth, full 6-D
     IK from many random seeds, contact checked exactly (as placo) where the arm really is; only
     solutions of IK branch class ``branch`` (an id) count when it is given."""
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     caps = CapsuleSet.from_model(model, kin)
     hulls = HullSet.from_model(model, kin, caps)
     centre = rm.origin_m + (np.asarray(voxel) + 0.5) * rm.resolution_m
@@ -76,7 +77,7 @@ def test_ri_matches_brute_force_on_random_voxels(model, small_map):
 
 def test_per_branch_ri_matches_brute_force_in_that_branch(model, small_map):
     rng = np.random.default_rng(1)
-    home = BRANCH_NAMES[int(branch_classes(model.arm_kinematics(), model.q_home))]
+    home = BRANCH_NAMES[int(branch_classes(ArmKinematics.from_model(model), model.q_home))]
     grid = small_map.ri[f"print@{home}"]
     pos = np.argwhere(grid > 0)
     # voxels another class reaches but this one does not: where a branch-blind map misleads

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from armstone.robot.kinematics import ArmKinematics
 from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id
 
 
@@ -20,7 +21,7 @@ def test_names_and_ids_round_trip():
 @pytest.mark.parametrize("seed", range(3))
 def test_class_is_unchanged_by_turning_joint_1(model, seed):
     rng = np.random.default_rng(seed)
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     q = rng.uniform(model.q_lower, model.q_upper, size=(500, model.n_joints))
     c0 = branch_classes(kin, q)
     turned = q.copy()
@@ -31,7 +32,7 @@ def test_class_is_unchanged_by_turning_joint_1(model, seed):
 
 def test_the_wrist_flip_keeps_the_orientation_and_flips_only_the_wrist_sign(model):
     rng = np.random.default_rng(4)
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     q = rng.uniform(model.q_lower, model.q_upper, size=(400, model.n_joints))
     q = q[np.abs(q[:, 4]) > 0.1]
     flipped = q.copy()
@@ -45,14 +46,14 @@ def test_the_wrist_flip_keeps_the_orientation_and_flips_only_the_wrist_sign(mode
 
 
 def test_home_is_front_elbow_up(model):
-    name = BRANCH_NAMES[int(branch_classes(model.arm_kinematics(), model.q_home))]
+    name = BRANCH_NAMES[int(branch_classes(ArmKinematics.from_model(model), model.q_home))]
     assert name.startswith("front-up")
 
 
 def test_ik_restricted_to_a_class_returns_that_class_or_fails(model):
     from armstone.robot.ik import NozzleIK
 
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     ik = NozzleIK(model, seed=0, candidate_seeds=96, restarts=12)
     target = model.base2arm[:3, 3] + np.array([0.45, 0.05, -0.05])
     found = {}
@@ -68,7 +69,7 @@ def test_start_configuration_stays_in_the_class_asked_for(model):
     from armstone.errors import InputError
     from armstone.sim.start_pose import start_configuration
 
-    kin = model.arm_kinematics()
+    kin = ArmKinematics.from_model(model)
     down = np.array([0.0, 1.0, 0.0, 0.0])  # (w, x, y, z): nozzle z along world -z
     target = model.base2arm[:3, 3] + np.array([0.45, 0.05, -0.05])
     q = start_configuration(model, np.zeros(3), target, down, branch="front-up-pos")
