@@ -39,15 +39,15 @@ metrics:
     value: 0.0
     direction: lower
   smooth.layer0.path_length:
-    value: 1.674095
+    value: 2.982939
     direction: equal
     rel_tolerance: 0.25
   smooth.layer0.min_ri:
-    value: 0.555
+    value: 0.935
     direction: higher
     tolerance: 0.24
   regions.layer0.region_mean_rx_m:
-    value: 0.126216
+    value: 0.142732
     direction: equal
     rel_tolerance: 0.3
   simulate.layer0.diverged:
@@ -73,11 +73,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 2.323034
+    value: 2.143277
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 6.002827
+    value: 5.98658
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -85,7 +85,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.733121
+    value: 0.732862
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -102,7 +102,7 @@ metrics:
     value: 0.0
     direction: lower
   smooth.layer1.path_length:
-    value: 2.127099
+    value: 3.37356
     direction: equal
     rel_tolerance: 0.25
   smooth.layer1.min_ri:
@@ -110,7 +110,7 @@ metrics:
     direction: higher
     tolerance: 0.28
   regions.layer1.region_mean_rx_m:
-    value: 0.135063
+    value: 0.141154
     direction: equal
     rel_tolerance: 0.3
   simulate.layer1.diverged:
@@ -130,11 +130,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.688125
+    value: 2.538803
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 5.53006
+    value: 5.424589
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -142,15 +142,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.641357
+    value: 0.641782
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.505663
+    value: 2.341131
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.687218
+    value: 0.687301
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:
