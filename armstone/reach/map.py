@@ -7,7 +7,7 @@ and a base pose ``(x, y, yaw)``, ``p`` is taken into the arm frame and its voxel
 is what :meth:`ri_at` (vectorised) and :meth:`ri_scalar` (one pose, for OMPL's validity checker)
 do; :meth:`sample_base_poses` draws base poses around a point in proportion to RI.
 
-A map may also hold the print set's RI per IK branch class (``"print@front-up-pos"``...,
+A map may also hold the print set's RI per IK branch class (``"print@front-up"``...,
 :mod:`armstone.robot.branches`); :meth:`restricted` gives the map a robot printing in one class
 sees: its ``"print"`` grid is that class's.
 """
@@ -28,7 +28,7 @@ SETS = ("all", "print")
 
 
 def branch_set(which: str, branch: str) -> str:
-    """Key of a set's RI grid restricted to one IK branch class: ``"print@front-up-pos"``."""
+    """Key of a set's RI grid restricted to one IK branch class: ``"print@front-up"``."""
     return f"{which}@{branch}"
 
 

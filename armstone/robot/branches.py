@@ -1,29 +1,33 @@
-"""IK branch classes of a 6R arm: shoulder, elbow and wrist signs.
+"""IK branch classes of a 6R arm: shoulder and elbow signs (and the wrist sign, reported apart).
 
 A nozzle pose has several arm configurations; continuous motion cannot pass from one class to
-another without crossing a singularity (an outstretched elbow, a wrist at ``q5 = 0``, the wrist
-centre over joint 1's axis), which an MPC tracking a layer does not do. The class of a
-configuration is three signs, read from its joint frames:
+another without crossing a singularity (an outstretched elbow, the wrist centre over joint 1's
+axis), which an MPC tracking a layer does not do. The class of a configuration is two signs, read
+from its joint frames:
 
 - **shoulder** ``front`` / ``back``: the wrist centre lies ahead of joint 1's axis along link 1's
   facing direction (``x`` of joint 1 turned by ``q1``), or behind it (reaching over the shoulder);
 - **elbow** ``up`` / ``down``: the elbow lies above or below the line from the shoulder (joint 2)
-  to the wrist centre (joint 5), in world-vertical terms;
-- **wrist** ``pos`` / ``neg``: the sign of ``q5``.
+  to the wrist centre (joint 5), in world-vertical terms.
 
-All three are unchanged by turning joint 1, so a class found at the map's canonical azimuth holds
-at every azimuth. Class ids are ``4 * back + 2 * down + neg`` (0 = ``front-up-pos``).
+Both are unchanged by turning joint 1, so a class found at the map's canonical azimuth holds at
+every azimuth. Class ids are ``2 * back + down`` (0 = ``front-up``).
+
+The wrist sign (``q5 > 0`` or not) is *not* part of the class: with the yaw about the nozzle free,
+``q5`` passes through 0 by continuous motion (a simulated bowtie layer 1 crossed it 78 times, a
+third of its samples on the other side, with no jump), so splitting the map by it would forbid
+poses the controller reaches anyway. :func:`wrist_signs` gives it for diagnostics.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-BRANCH_NAMES = tuple(f"{s}-{e}-{w}" for s in ("front", "back") for e in ("up", "down") for w in ("pos", "neg"))
+BRANCH_NAMES = tuple(f"{s}-{e}" for s in ("front", "back") for e in ("up", "down"))
 
 
 def branch_id(name: str) -> int:
-    """The id of a class name (``"front-up-pos"`` -> 0); ValueError names the valid ones."""
+    """The id of a class name (``"front-up"`` -> 0); ValueError names the valid ones."""
     try:
         return BRANCH_NAMES.index(name)
     except ValueError:
@@ -36,7 +40,7 @@ def branch_classes_from_frames(q: np.ndarray, arm2link: np.ndarray) -> np.ndarra
     Parameters
     ----------
     q : ndarray, shape (..., n)
-        Joint angles (``n >= 5``; joint 1 turns about the arm frame's z axis).
+        Joint angles (joint 1 turns about the arm frame's z axis).
     arm2link : ndarray, shape (..., n + 1, 3 or 4, 4)
         Frames of the moving links (``ArmKinematics.fk_links``); origins of links 2, 3 and 5 are
         the shoulder, the elbow and the wrist centre.
@@ -55,8 +59,12 @@ def branch_classes_from_frames(q: np.ndarray, arm2link: np.ndarray) -> np.ndarra
     e = E - S
     perp = e - np.sum(e * u, axis=-1, keepdims=True) * u
     down = perp[..., 2] < 0.0
-    neg = q[..., 4] < 0.0
-    return (4 * back + 2 * down + neg).astype(np.int8)
+    return (2 * back + down).astype(np.int8)
+
+
+def wrist_signs(q: np.ndarray) -> np.ndarray:
+    """``+1`` where ``q5 > 0``, ``-1`` elsewhere (a diagnostic, not a class). (..., n) -> (...) int8."""
+    return np.where(np.asarray(q, dtype=np.float64)[..., 4] > 0.0, 1, -1).astype(np.int8)
 
 
 def branch_classes(kin, q: np.ndarray) -> np.ndarray:

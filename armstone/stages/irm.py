@@ -133,6 +133,6 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
 
 
 STAGE = StageDef(
-    name="irm", version="3", config=IrmConfig, run=run,
+    name="irm", version="4", config=IrmConfig, run=run,
     inputs={"robot": InputSpec("robot", doc="the assembled robot (robot.json)")}, doc=__doc__,
 )

@@ -40,7 +40,7 @@ class ValidityConfig(StageConfig):
     track_step_m: Metres = Field(0.0025, gt=0, description="spacing of the p(s) lookup table, m (chosen here: the task's 2.5 mm sampling, paper Sec. VI)")
     reach_extent_m: Metres = Field(1.5, gt=0, description="half-width of the square around the base searched for reachable print points, m (chosen here: beyond the xArm6's 0.7 m reach from a mount at the base's front)")
     reach_step_m: Metres = Field(0.01, gt=0, description="grid step of that search, m (chosen here)")
-    branch: str = Field("home", description="IK branch class the robot prints in, whose RI counts: a class of armstone.robot.branches (front|back-up|down-pos|neg), 'home' (the class of the robot's q_home, elbow up and facing the print for the default robot) or 'any' (a voxel counts if any branch reaches it). Chosen here: 'home', because the MPC cannot switch branch within a layer, so an RI reached only by another branch is unusable; the authors' planner has no branch information (TCPPBasic)")
+    branch: str = Field("home", description="IK branch class the robot prints in, whose RI counts: a class of armstone.robot.branches (front-up, front-down, back-up, back-down: shoulder and elbow), 'home' (the class of the robot's q_home, elbow up and facing the print for the default robot) or 'any' (a voxel counts if any branch reaches it). Chosen here: 'home', because the MPC cannot switch branch within a layer, so an RI reached only by another branch is unusable; the authors' planner has no branch information (TCPPBasic)")
 
     @field_validator("branch")
     @classmethod

@@ -20,7 +20,7 @@ validity:                     # isValid(b) = reach to p(s) and a footprint off e
   reach_extent_m: 1.5
   reach_step_m: 0.01
   # IK branch class the robot prints in (armstone.robot.branches): only its RI counts. 'home' is
-  # the class of the robot's q_home (front-up-pos for configs/robot/armstone.yaml). Chosen here:
+  # the class of the robot's q_home (front-up for configs/robot/armstone.yaml). Chosen here:
   # the MPC cannot change branch while a layer prints, so RI that only another branch reaches is
   # unusable (bowtie layer 4 started over the shoulder under 'any'); the authors' planner has no
   # branch information (TCPPBasic +RRT/Scene.m isIRM).
