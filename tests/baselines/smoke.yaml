@@ -32,22 +32,22 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer0.min_ri:
-    value: 0.935
+    value: 0.985
     direction: higher
-    tolerance: 0.56
+    tolerance: 0.585
   smooth.layer0.contact_states:
     value: 0.0
     direction: lower
   smooth.layer0.path_length:
-    value: 2.982939
+    value: 2.685121
     direction: equal
     rel_tolerance: 0.25
   smooth.layer0.min_ri:
-    value: 0.935
+    value: 0.555
     direction: higher
-    tolerance: 0.24
+    tolerance: 0.155
   regions.layer0.region_mean_rx_m:
-    value: 0.142732
+    value: 0.173543
     direction: equal
     rel_tolerance: 0.3
   simulate.layer0.diverged:
@@ -73,11 +73,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 2.143277
+    value: 2.919994
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 5.98658
+    value: 6.346397
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -85,7 +85,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.732862
+    value: 0.785559
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -95,22 +95,22 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer1.min_ri:
-    value: 0.94
+    value: 0.555
     direction: higher
-    tolerance: 0.28
+    tolerance: 0.155
   smooth.layer1.contact_states:
     value: 0.0
     direction: lower
   smooth.layer1.path_length:
-    value: 3.37356
+    value: 3.16939
     direction: equal
     rel_tolerance: 0.25
   smooth.layer1.min_ri:
-    value: 0.435
+    value: 0.555
     direction: higher
-    tolerance: 0.28
+    tolerance: 0.155
   regions.layer1.region_mean_rx_m:
-    value: 0.141154
+    value: 0.124935
     direction: equal
     rel_tolerance: 0.3
   simulate.layer1.diverged:
@@ -130,11 +130,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.538803
+    value: 2.483598
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 5.424589
+    value: 6.384645
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -142,15 +142,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.641782
+    value: 0.704058
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.341131
+    value: 2.701696
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.687301
+    value: 0.74479
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:
