@@ -20,12 +20,13 @@ from typing import Any
 import numpy as np
 
 from armstone.errors import InputError
+from armstone.io.artifact_files import FolderFile
 
 FORMAT = "armstone.robot/1"
 
 
 @dataclass
-class RobotModel:
+class RobotModel(FolderFile):
     """A mobile manipulator: planar holonomic base, a serial arm on it, a nozzle on the flange.
 
     Attributes
@@ -71,6 +72,9 @@ class RobotModel:
         ``[x_min, x_max]`` of the base's collision body along base x, when the arm stands in a bay
         in front of it (width and height stay ``base_size_m``'s); None: the whole outline.
     """
+
+    FILE = "robot.json"
+    WHAT = "the robot"
 
     urdf_path: Path
     name: str
@@ -168,20 +172,6 @@ class RobotModel:
             "base_omega_max_radps": float(self.base_omega_max_radps),
             "collision_pairs": [list(p) for p in self.collision_pairs],
         } | ({} if self.base_body_x_m is None else {"base_body_x_m": np.asarray(self.base_body_x_m, float).tolist()})
-
-    #: The file this class owns in an artifact's folder.
-    FILE = "robot.json"
-
-    def save_dir(self, directory: str | Path) -> Path:
-        """Write the robot into ``directory`` as :attr:`FILE`; returns the file's path."""
-        path = Path(directory) / self.FILE
-        self.save(path)
-        return path
-
-    @classmethod
-    def load_dir(cls, directory: str | Path) -> RobotModel:
-        """Read the robot that :meth:`save_dir` wrote into ``directory``."""
-        return cls.load(Path(directory) / cls.FILE)
 
     def save(self, path: str | Path) -> Path:
         """Write ``robot.json`` (the URDF path stored relative to the JSON's folder when inside it)."""
