@@ -27,6 +27,8 @@ app.add_typer(artifacts_app, name="artifacts")
 app.add_typer(metrics_app, name="metrics")
 
 StoreOpt = Annotated[Optional[Path], typer.Option("--store", help="artifact store (default $ARMSTONE_STORE or ./.armstone)")]
+PipelineArg = Annotated[str, typer.Argument(help="pipeline file, or a name in pipelines/")]
+RunArg = Annotated[str, typer.Argument(help="run folder, pipeline name, or latest")]
 RunsOpt = Annotated[Optional[Path], typer.Option("--runs-dir", help="run folders (default $ARMSTONE_RUNS or ./runs)")]
 SetOpt = Annotated[list[str], typer.Option("--set", help="override a config key: STAGE.KEY.PATH=VALUE (repeatable)")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON for scripts")]
@@ -76,6 +78,11 @@ def pipeline_run(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="only errors")] = False,
     store: StoreOpt = None,
     runs_dir: RunsOpt = None,
+    live: Annotated[bool, typer.Option("--live", help="show the simulation live in Foxglove over the SDK's "
+                                       "WebSocket server (off by default; connect to ws://HOST:PORT)")] = False,
+    live_host: Annotated[str, typer.Option("--live-host", help="address the live server listens on "
+                                           "(loopback unless you name another)")] = "127.0.0.1",
+    live_port: Annotated[int, typer.Option("--live-port", help="port of the live server (0: any free port)")] = 8765,
 ) -> None:
     """Run a pipeline: cached stages are skipped, the rest run, each saying why."""
     from armstone.pipeline.progress import Reporter
@@ -86,11 +93,51 @@ def pipeline_run(
     p = _load(pipeline, sets)
     reporter = Reporter(quiet=quiet)
     ex = _executor(executor, workers, address)
-    result = Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only,
-                                                               dry_run=dry_run, runs_dir=runs_dir)
+    if live:
+        from armstone.io.foxglove_live import start_live
+
+        port = start_live(live_host, live_port)
+        typer.echo(f"live view: ws://{live_host}:{port} (Foxglove: Open connection > Foxglove WebSocket)")
+    try:
+        result = Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only,
+                                                                   dry_run=dry_run, runs_dir=runs_dir)
+    finally:
+        if live:
+            from armstone.io.foxglove_live import stop_live
+
+            stop_live()
+    if not dry_run and result.folder is not None:
+        _write_run_reports(p, result, sets)
     broken = broken_requirements({n: st.require for n, st in p.stages.items()}, result.metrics)
     if broken:
         _fail(3, "\n".join(["the run finished, but its results break what the pipeline requires:", *broken]))
+
+
+def _write_run_reports(p: Any, result: Any, sets: list[str]) -> None:
+    """The run's own copy of each report page, headed by the date, command line, overrides and commit."""
+    import shlex
+    from datetime import datetime, timezone
+
+    from armstone.viz.report_header import git_commit, with_run_header
+
+    reports = [(name, art) for name, art in result.artifacts.items() if p.stages[name].kind == "report"]
+    if not reports:
+        return
+    package = Path(__file__).resolve().parent
+    fields = [
+        ("date", datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")),
+        ("command", shlex.join(["armstone", *sys.argv[1:]])),
+        ("overrides", ", ".join(sets) if sets else "none"),
+        ("armstone", f"{__version__}, commit {git_commit(package.parent)}"),
+        ("pipeline", str(p.path)),
+        ("run folder", str(result.folder.dir)),
+    ]
+    for name, art in reports:
+        out = result.folder.dir if len(reports) == 1 else result.folder.dir / name
+        out.mkdir(parents=True, exist_ok=True)
+        for page in ("report.html", "timings.html"):
+            if art.exists(page):
+                (out / page).write_text(with_run_header(art.path(page).read_text(), fields, art.dir))
 
 
 def _executor(kind: str, workers: int | None, address: str | None) -> Any:
@@ -106,7 +153,7 @@ def _executor(kind: str, workers: int | None, address: str | None) -> Any:
 
 
 @pipeline_app.command("status")
-def pipeline_status(pipeline: str, sets: SetOpt = [], json_out: JsonOpt = False, store: StoreOpt = None) -> None:
+def pipeline_status(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False, store: StoreOpt = None) -> None:
     """Each stage as cached, stale (with why) or missing; exit 1 when anything is not cached."""
     from armstone.pipeline.progress import Reporter
     from armstone.pipeline.runner import Runner
@@ -124,7 +171,7 @@ def pipeline_status(pipeline: str, sets: SetOpt = [], json_out: JsonOpt = False,
 
 
 @pipeline_app.command("dag")
-def pipeline_dag(pipeline: str, sets: SetOpt = [],
+def pipeline_dag(pipeline: PipelineArg, sets: SetOpt = [],
                  dot: Annotated[bool, typer.Option("--dot", help="Graphviz dot output")] = False) -> None:
     """The stages and their input edges."""
     from armstone.cli_views import dag_text
@@ -133,7 +180,7 @@ def pipeline_dag(pipeline: str, sets: SetOpt = [],
 
 
 @pipeline_app.command("show")
-def pipeline_show(pipeline: str, sets: SetOpt = [], json_out: JsonOpt = False) -> None:
+def pipeline_show(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False) -> None:
     """The fully resolved pipeline: every stage's config after merging and overrides, and its key."""
     import yaml
 
@@ -268,13 +315,25 @@ def metrics_show(run: Annotated[str, typer.Argument(help="run folder, pipeline n
 
 
 @metrics_app.command("diff")
-def metrics_diff(run_a: str, run_b: str, json_out: JsonOpt = False, runs_dir: RunsOpt = None) -> None:
+def metrics_diff(
+    run_a: Annotated[str, typer.Argument(help="run A: folder, pipeline name, or latest")],
+    run_b: Annotated[str, typer.Argument(help="run B: folder, pipeline name, or latest")],
+    changed: Annotated[bool, typer.Option("--changed", help="only metrics whose values differ (or exist in one run only)")] = False,
+    only: Annotated[list[str], typer.Option("--only", help="glob of metric names to show, e.g. 'evaluate.*ee*' (repeatable)")] = [],
+    json_out: JsonOpt = False,
+    runs_dir: RunsOpt = None,
+) -> None:
     """Two runs' metrics side by side."""
+    from fnmatch import fnmatchcase
+
     from armstone.pipeline.metrics import flatten
     from armstone.pipeline.runs import find_run
 
     a, b = find_run(run_a, runs_dir), find_run(run_b, runs_dir)
     fa, fb = flatten(a.metrics()), flatten(b.metrics())
+    keep = {k for k in set(fa) | set(fb)
+            if (not only or any(fnmatchcase(k, g) for g in only)) and (not changed or fa.get(k) != fb.get(k))}
+    fa, fb = {k: v for k, v in fa.items() if k in keep}, {k: v for k, v in fb.items() if k in keep}
     if json_out:
         typer.echo(json.dumps({k: {"a": fa.get(k), "b": fb.get(k)} for k in sorted(set(fa) | set(fb))}, indent=2))
     else:
@@ -284,7 +343,7 @@ def metrics_diff(run_a: str, run_b: str, json_out: JsonOpt = False, runs_dir: Ru
 
 
 @metrics_app.command("check")
-def metrics_check(run: str, baseline: Annotated[Path, typer.Option("--baseline", help="baseline YAML file")],
+def metrics_check(run: RunArg, baseline: Annotated[Path, typer.Option("--baseline", help="baseline YAML file")],
                   json_out: JsonOpt = False, runs_dir: RunsOpt = None) -> None:
     """Compare a run with a committed baseline; exit 3 on any regression."""
     from armstone.pipeline.metrics import check, flatten, load_baseline
@@ -305,7 +364,7 @@ def metrics_check(run: str, baseline: Annotated[Path, typer.Option("--baseline",
 
 @metrics_app.command("baseline")
 def metrics_baseline(
-    run: str,
+    run: RunArg,
     write: Annotated[Path, typer.Option("--write", help="baseline file to write or update")],
     rel_tol: Annotated[float, typer.Option("--rel-tol", help="relative tolerance of new entries")] = 0.1,
     only: Annotated[list[str], typer.Option("--only", help="glob of metric names to include (repeatable)")] = [],
@@ -328,6 +387,14 @@ def report_cmd(run: Annotated[str, typer.Argument(help="run folder, pipeline nam
     from armstone.pipeline.runs import find_run
 
     folder = find_run(run, runs_dir)
+    own = folder.dir / "report.html"  # the run's copy, headed by its date, command line and overrides
+    if own.is_file():
+        typer.echo(str(own))
+        if open_:
+            import webbrowser
+
+            webbrowser.open(own.as_uri())
+        return
     status = folder.status()
     reports = [d for d in status.get("decisions", []) if d["kind"] == "report"]
     if not reports:
@@ -342,6 +409,24 @@ def report_cmd(run: Annotated[str, typer.Argument(help="run folder, pipeline nam
         import webbrowser
 
         webbrowser.open(html.as_uri())
+
+
+@app.command("init")
+def init_cmd(
+    directory: Annotated[Path, typer.Argument(help="folder to make the project in (made if missing)")],
+    force: Annotated[bool, typer.Option("--force", help="replace files that already exist there")] = False,
+) -> None:
+    """Start a project: copy armstone's pipelines, configs and tasks into DIRECTORY."""
+    from armstone.pipeline.project import init_project
+
+    try:
+        copied = init_project(directory, force=force)
+    except FileExistsError as exc:
+        raise InputError(str(exc), file=str(directory)) from exc
+    except FileNotFoundError as exc:
+        raise InputError(str(exc)) from exc
+    typer.echo(f"wrote {len(copied)} files to {directory}/ (pipelines/, configs/, tasks/)")
+    typer.echo(f"next: cd {directory} && armstone pipeline run smoke")
 
 
 def _register_sweep() -> None:

@@ -116,6 +116,19 @@ class SolveFailed(RuntimeError):
     """The subproblem's Hessian was not positive definite (non-finite data upstream)."""
 
 
+def solve_banded_compiled(sub: GNSubproblem) -> GNStep:
+    """:func:`solve_banded` in one compiled kernel (armstone.control.kernels.solve_band): the same
+    assembly, a block Cholesky of the same band (the factor is unique), the same gains."""
+    from armstone.control import kernels
+
+    ok, dx, du, K, change = kernels.solve_band(sub.A, sub.B_inv, sub.R, sub.Q, sub.q, sub.r)
+    if not ok:
+        raise SolveFailed("banded Cholesky failed: the Hessian is not positive definite")
+    if not (np.isfinite(dx).all() and np.isfinite(du).all()):
+        raise SolveFailed("banded solve failed: non-finite data in the subproblem")
+    return GNStep(dx=dx, du=du, K=K, model_change=float(change))
+
+
 def solve_banded(sub: GNSubproblem) -> GNStep:
     """Solve the subproblem by input elimination and one banded Cholesky; see the module doc."""
     lapack = lapack_module()

@@ -108,6 +108,7 @@ class EvaluationParams:
     spacing_window: int
     time_shift_max_s: float
     time_shift_step_s: float
+    icp_threads: int = 1
 
 
 @dataclass(frozen=True)
@@ -260,6 +261,7 @@ def evaluate_layer(ref: ReferencePath, exe: ExecutedLayer, params: EvaluationPar
             relative_rmse=params.icp_relative_rmse,
             target_spacing_m=params.icp_target_spacing_m,
             ref_keep_segment=keep,
+            threads=params.icp_threads,
         )
         aligned_err = np.linalg.norm(icp.apply(paired.exec_xyz) - paired.ref_xyz, axis=1)
         tr = icp.shift_m

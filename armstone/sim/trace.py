@@ -5,7 +5,8 @@ localisation estimate), the commands sent, the references, and the solver's stat
 contract between the ``simulate`` stage and the ``evaluate`` and ``report`` stages: its fields and
 its file format (``trace.npz``, written by :meth:`SimTrace.save`) are kept stable.
 
-Wall-clock figures (each solve's ``solve_time_s``, ``meta["wall_time_s"]``) are not results: the
+Wall-clock figures (each solve's ``solve_time_s``, ``meta["wall_time_s"]`` and the CPU time
+``meta["cpu_time_s"]``, which varies from run to run as well) are not results: the
 trace file leaves them out, so it is the same for the same inputs, and they go to a separate
 timings file (``save(path, timings_path)``) that :meth:`SimTrace.load` reads back beside it.
 
@@ -25,14 +26,28 @@ import numpy as np
 
 from armstone.io.artifact_files import LayerFile, open_npz
 
-FORMAT = "armstone.sim.trace/3"
-#: Formats still read: /2 held the wall-clock fields itself; /1 also had one symmetric
-#: ``region_r`` (read as both bounds).
+FORMAT = "armstone.sim.trace/4"
+#: Formats still read: /3 stored every float as float64; /2 also held the wall-clock fields
+#: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
+_FORMAT_V3 = "armstone.sim.trace/3"
 _FORMAT_V2 = "armstone.sim.trace/2"
 _FORMAT_V1 = "armstone.sim.trace/1"
 TIMINGS_FORMAT = "armstone.sim.trace-timings/1"
 #: Array fields that hold wall-clock times, written to the timings file, never to the trace.
 WALL_CLOCK = ("solve_time_s",)
+#: ``meta`` entries that differ from run to run (wall and CPU time of the layer's simulation, s):
+#: kept in the timings file, never in the trace.
+TIMING_META = ("wall_time_s", "cpu_time_s")
+
+#: Fields stored as float32 (read back as float64). What the precision allows: they are poses,
+#: velocities, commands and barrier values within a few metres (or radians) of zero, where float32's
+#: 24-bit mantissa keeps 0.24 um (or 0.24 urad) below 4 m (rad), 1/4000 of the 1 mm the evaluation
+#: resolves and below the servo's 0.6 mrad tracking; the closed loop and the simulate metrics use
+#: the float64 arrays before they are written. Time ``t_s`` and arc length ``s_m`` stay float64:
+#: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
+#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated).
+FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
+           "ee_ref", "ee_true", "barrier")
 
 #: Array fields and their trailing shapes (``None`` is the barrier count, known per trace).
 _ARRAYS: dict[str, tuple[int | None, ...]] = {
@@ -109,8 +124,8 @@ class SimTrace(LayerFile):
         Solver iterations of the solve made at this sample; 0 where ``mpc_update`` is False.
     meta : dict
         JSON-able facts: ``mode``, ``localisation``, ``seed``, ``status`` (``"complete"`` or
-        ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` (wall-clock: from the timings
-        file), rates.
+        ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` and ``cpu_time_s`` (the
+        simulation's wall and CPU time, s: from the timings file), rates.
     """
 
     FILE = "trace.npz"
@@ -203,28 +218,32 @@ class SimTrace(LayerFile):
         """Every result field as a numpy array (meta and barrier names as JSON strings), without
         the wall-clock ones (:meth:`timing_arrays`)."""
         out = {name: np.asarray(getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
+        for name in FLOAT32:
+            out[name] = out[name].astype(np.float32)
         out["layer"] = np.asarray(self.layer, dtype=np.int64)
         out["barrier_names"] = np.asarray(json.dumps(self.barrier_names))
-        meta = {k: v for k, v in self.meta.items() if k != "wall_time_s"}
+        meta = {k: v for k, v in self.meta.items() if k not in TIMING_META}
         out["meta"] = np.asarray(json.dumps(meta, sort_keys=True))
         out["format"] = np.asarray(FORMAT)
         return out
 
     def timing_arrays(self) -> dict[str, np.ndarray]:
-        """The wall-clock fields: each solve's time and the layer's wall time, s."""
+        """The wall-clock fields: each solve's time and the layer's wall and CPU time, s."""
         out = {name: np.asarray(getattr(self, name)) for name in WALL_CLOCK}
-        out["wall_time_s"] = np.asarray(float(self.meta.get("wall_time_s", np.nan)))
+        for key in TIMING_META:
+            out[key] = np.asarray(float(self.meta.get(key, np.nan)))
         out["format"] = np.asarray(TIMINGS_FORMAT)
         return out
 
     def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
-        """Write ``trace.npz`` (uncompressed: a 28-minute layer is ~100 MB of float64; the
-        figures are read back often, written once), and the wall-clock fields to
-        ``timings_path`` (left out when it is None)."""
+        """Write ``trace.npz`` (the :data:`FLOAT32` fields in float32, zip-deflated: 41 % smaller
+        again, since references, regions and flags repeat; on smoke's 272 s layer 6.5 MB become
+        3.8 MB, written in 0.9 s by the stage's process while its workers simulate, read back in
+        0.16 s), and the wall-clock fields to ``timings_path`` (left out when it is None)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
-            np.savez(f, **self.to_arrays())
+            np.savez_compressed(f, **self.to_arrays())
         if timings_path is not None:
             with Path(timings_path).open("wb") as f:
                 np.savez(f, **self.timing_arrays())
@@ -252,7 +271,7 @@ class SimTrace(LayerFile):
         """
         with open_npz(Path(path), cls.WHAT) as data:
             fmt = str(data["format"]) if "format" in data.files else None
-            if fmt not in (FORMAT, _FORMAT_V2, _FORMAT_V1):
+            if fmt not in (FORMAT, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
             if fmt == _FORMAT_V1:
                 kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS
@@ -263,18 +282,22 @@ class SimTrace(LayerFile):
             kwargs["layer"] = int(data["layer"])
             kwargs["barrier_names"] = json.loads(str(data["barrier_names"]))
             kwargs["meta"] = json.loads(str(data["meta"]))
+        for name in FLOAT32:
+            if name in kwargs:
+                kwargs[name] = np.asarray(kwargs[name], dtype=np.float64)
         n = len(kwargs["t_s"])
         for name in WALL_CLOCK:
             kwargs.setdefault(name, np.full(n, np.nan))
-        if fmt == FORMAT:
+        if fmt in (FORMAT, _FORMAT_V3):
             if timings_path is not None and Path(timings_path).is_file():
                 with open_npz(Path(timings_path), cls.WHAT) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:
                         raise ValueError(f"{timings_path}: expected format {TIMINGS_FORMAT!r}, got {str(tim['format'])!r}")
                     for name in WALL_CLOCK:
                         kwargs[name] = tim[name]
-                    if np.isfinite(tim["wall_time_s"]):
-                        kwargs["meta"]["wall_time_s"] = float(tim["wall_time_s"])
+                    for key in TIMING_META:
+                        if key in tim.files and np.isfinite(tim[key]):
+                            kwargs["meta"][key] = float(tim[key])
         return cls(**kwargs)
 
     @classmethod

@@ -9,7 +9,6 @@ MPC, the MCAP writer.
 from __future__ import annotations
 
 import hashlib
-import json
 import shutil
 from pathlib import Path
 
@@ -118,7 +117,10 @@ def test_layers_files_and_metrics(tmp_path, store):
     from armstone.sim.bead import DepositedBead
     from armstone.sim.trace import SimTrace
 
+    from armstone.io.run_clock import DEFAULT_RUN_START_UTC, run_start_ns
+
     art = run_stage(_stage(), _config(), _inputs(store), tmp_path, store=store)
+    layer_start = run_start_ns(DEFAULT_RUN_START_UTC)
     for L in (0, 1):
         for name in ("trace.npz", "bead.npz", "log.mcap", "commands.csv"):
             assert art.exists(f"layer{L}/{name}")
@@ -130,16 +132,17 @@ def test_layers_files_and_metrics(tmp_path, store):
                   "solve_time_p99_ms", "realtime_factor", "base_contact_share"):
             assert f"layer{L}.{k}" in m
         assert 0.05 < m[f"layer{L}.ee_mean_mm"] < 5.0  # the error sources are on: not zero, not lost
-        assert m[f"layer{L}.ee_mean_mm"] == pytest.approx(tr.ee_error_m().mean() * 1e3)
-        np.testing.assert_array_equal(tr.region_r_minus, np.tile(REGION_R_MINUS, (len(tr), 1)))
-        np.testing.assert_array_equal(tr.region_r_plus, np.tile(REGION_R_PLUS, (len(tr), 1)))
+        # the metric is taken before the trace is written; the file's float32 poses keep 0.1 um
+        assert m[f"layer{L}.ee_mean_mm"] == pytest.approx(tr.ee_error_m().mean() * 1e3, abs=1e-3)
+        np.testing.assert_array_equal(tr.region_r_minus, np.tile(np.float32(REGION_R_MINUS), (len(tr), 1)))
+        np.testing.assert_array_equal(tr.region_r_plus, np.tile(np.float32(REGION_R_PLUS), (len(tr), 1)))
         assert m[f"layer{L}.outside_region_share"] == pytest.approx(tr.outside_region().mean())
         assert m[f"layer{L}.base_contact_share"] == 0.0  # the base stays clear of the band
         bead = DepositedBead.load(art.path(f"layer{L}/bead.npz"))
-        np.testing.assert_array_equal(bead.xyz_m, tr.ee_true[:, :3])  # the bead is the true path
+        np.testing.assert_allclose(bead.xyz_m, tr.ee_true[:, :3], atol=2.5e-7)  # the bead is the true path
         header, data = read_commands_csv(art.path(f"layer{L}/commands.csv"))
         assert len(header) == 10 and data.shape == (len(tr), 10)
-        np.testing.assert_allclose(data[:, 1:], tr.u_cmd, rtol=1e-8, atol=1e-12)
+        np.testing.assert_allclose(data[:, 1:], tr.u_cmd, rtol=1.2e-7, atol=1e-12)  # the trace keeps float32
         with open(art.path(f"layer{L}/log.mcap"), "rb") as f:
             reader = make_reader(f)
             summary = reader.get_summary()
@@ -147,7 +150,10 @@ def test_layers_files_and_metrics(tmp_path, store):
             tf_times = [m.log_time for _, c, m in reader.iter_messages(topics=["/tf"])]
         assert {"/tf", "/errors", "/solver", "/scene/bead", "/scene/reference"} <= topics
         assert ("/scene/earlier_beads" in topics) == (L == 1)  # layer 0's actual bead is layer 1's obstacle
-        assert tf_times == np.round(tr.t_s * 1e9).astype(np.int64).tolist()
+        # One timeline: layer 1 starts a tick after layer 0's last sample.
+        assert tf_times == (layer_start + np.round(tr.t_s * 1e9).astype(np.int64)).tolist()
+        assert {"/robot_description", "/scene/robot"} <= topics
+        layer_start = tf_times[-1] + 10_000_000
 
 
 @pytest.mark.slow
@@ -179,9 +185,49 @@ def test_interrupted_run_resumes_to_the_same_bytes(tmp_path, store, monkeypatch)
     for L in (0, 1):
         a = SimTrace.load(full.path(f"layer{L}/trace.npz"), full.path(f"layer{L}/timings.npz"))
         assert np.isfinite(a.solve_time_s[a.mpc_update]).all() and a.meta["wall_time_s"] > 0
-    # the reused layer keeps its wall-clock figures in the resumed run's metrics
-    assert {"layer0.wall_s", "layer0.solve_time_median_ms", "layer1.wall_s"} <= set(resumed.timings)
+    # the reused layer keeps its wall-clock (and CPU) figures in the resumed run's metrics
+    assert {"layer0.wall_s", "layer0.solve_time_median_ms", "layer1.wall_s", "layer0.cpu_s",
+            "layer0.realtime_factor_cpu"} <= set(resumed.timings)
+    assert 0 < resumed.timings["layer0.cpu_s"] and resumed.timings["layer0.realtime_factor_cpu"] == pytest.approx(
+        resumed.metrics["layer0.simulated_s"] / resumed.timings["layer0.cpu_s"])
     assert all(np.isfinite(resumed.metrics[k]) for k in resumed.timings)
+
+
+@pytest.mark.slow
+def test_layers_in_parallel_give_the_serial_run_and_resume(tmp_path, store, monkeypatch):
+    """Two workers simulate the layers at once (a process pool): the same files, byte for byte,
+    and the same metrics as one after the other. A parallel run resuming an interrupted one
+    reuses its finished layer and matches too."""
+    import armstone.sim.session as session
+
+    inputs = _inputs(store)
+    serial = run_stage(_stage(), _config(), inputs, tmp_path / "a", store=Store(tmp_path / "serial"))
+    parallel = run_stage(_stage(), _config(), inputs, tmp_path / "b", store=Store(tmp_path / "parallel"), workers=2)
+    data = [f for f in serial.files() if not is_timing_file(f)]
+    assert parallel.files() == serial.files() and "layer1/log.mcap" in data
+    for name in data:
+        assert serial.path(name).read_bytes() == parallel.path(name).read_bytes(), name
+    def results(art):
+        return {k: v for k, v in art.metrics.items() if k not in art.timings}
+
+    assert results(parallel) == results(serial) and "layer1.ee_mean_mm" in results(serial)
+    assert {"layer0.cpu_s", "layer1.cpu_s"} <= set(parallel.timings)
+    # interrupted in layer 1 (one worker, in this process), resumed with two workers
+    real = session.simulate_print_layer
+
+    def interrupt_on_layer1(ref, *a, **k):
+        if ref.layer == 1:
+            raise KeyboardInterrupt
+        return real(ref, *a, **k)
+
+    monkeypatch.setattr(session, "simulate_print_layer", interrupt_on_layer1)
+    with pytest.raises(KeyboardInterrupt):
+        run_stage(_stage(), _config(), inputs, tmp_path / "c", store=store)
+    monkeypatch.setattr(session, "simulate_print_layer", real)
+    resumed = run_stage(_stage(), _config(), inputs, tmp_path / "c", store=store, workers=2)
+    assert resumed.manifest["resumed_units"] == ["layer0"]
+    for name in data:
+        assert serial.path(name).read_bytes() == resumed.path(name).read_bytes(), name
 
 
 @pytest.mark.slow
@@ -196,9 +242,17 @@ def test_a_diverged_layer_is_a_result_and_the_next_layers_run(tmp_path, store):
     partial = SimTrace.load(art.path("layer1/trace.npz"))
     assert partial.meta["status"] == "diverged" and partial.meta["message"]
     assert partial.t_s[-1] == pytest.approx(m["layer1.diverged_t_s"])
+    from foxglove.messages import Log  # noqa: F401  (the official schema the channel uses)
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
     with open(art.path("layer1/log.mcap"), "rb") as f:
-        logs = [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=["/log"])]
-    assert logs[0]["level"] == 4 and "diverged" in logs[0]["message"]
+        logs = list(make_reader(f).iter_messages(topics=["/log"]))
+    schema = logs[0][0]
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(fd)
+    log = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name)).FromString(logs[0][2].data)
+    assert schema.name == "foxglove.Log" and log.level == 4 and "diverged" in log.message
     # Cached as any result: the same config gives it again without simulating.
     again = run_stage(_stage(), _config(), inputs, tmp_path / "again", store=store)
     assert again.key == art.key and again.metrics == art.metrics
