@@ -49,7 +49,7 @@ class LayerRunSettings:
         A true EE error beyond this stops the layer as diverged, m.
     q_start : list of float or None
         Arm start configuration, rad; None: IK onto the first print point with ``start_ik_seeds``
-        seeds and ``start_ik_restarts`` restarts.
+        seeds and ``start_ik_restarts`` restarts, in IK branch class ``start_branch`` (None: any).
     error_sources : tuple of str
         The plant's error sources that are on (the trace's ``meta`` records them).
     """
@@ -71,6 +71,7 @@ class LayerRunSettings:
     q_start: list[float] | None
     start_ik_seeds: int
     start_ik_restarts: int
+    start_branch: str | None
     error_sources: tuple[str, ...]
 
 
@@ -116,7 +117,7 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=run.mpc_rate_hz,
                                     max_ee_error_m=run.max_ee_error_m, q_start=run.q_start, meta=meta,
                                     start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
-                                    on_progress=on_progress, latency=run.latency,
+                                    start_branch=run.start_branch, on_progress=on_progress, latency=run.latency,
                                     compute_from_solve_time=run.compute_measured)
     finally:
         plant.close()
@@ -129,8 +130,10 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     The printed volume is the beads of ``earlier`` (every layer below, printed or planned) and this
     layer's; the base footprint's contacts with it are checked at ``contact_rate_hz``.
     """
+    from armstone.robot.branches import branch_classes
+    from armstone.robot.kinematics import ArmKinematics
     from armstone.sim.contacts import footprint_contacts
-    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
+    from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
     from armstone.sim.timeline import rate_ticks
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
@@ -141,6 +144,7 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
+    m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(file_timings)
     written = sum(file_timings.values())

@@ -40,7 +40,7 @@ from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import DriveParams, JitterParams, ServoParams
 from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
-from armstone.pipeline.units import Hertz, Metres, MetresPerSecond, Radians, RadiansPerSecond, Seconds
+from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
 from armstone.stages.mpc_config import MPCConfig
 
 
@@ -202,6 +202,7 @@ class SimulateConfig(StageConfig):
     q_start: list[float] | None = Field(None, description="arm start configuration, rad; default: IK onto each layer's first print point")
     start_ik_seeds: int = Field(192, ge=1, description="IK seeds tried for the start configuration (chosen here: the irm agreement check's setting; 48 missed the only collision-free branch beside the base at the start of bowtie layer 4)")
     start_ik_restarts: int = Field(16, ge=0, description="IK random restarts for the start configuration (chosen here: as the irm agreement check)")
+    start_branch: str = Field("plan", description="IK branch class of the start configuration: 'plan' (the class the base path was planned for, the smooth stage's validity.json), a class of armstone.robot.branches, or 'any' (chosen here: 'plan', since the MPC cannot change class while a layer prints)")
     contact_rate_hz: Hertz = Field(10.0, gt=0, description="rate of the base-footprint contact check against printed beads, Hz (chosen here)")
     mpc: MPCConfig = MPCConfig()
     errors: ErrorsConfig = ErrorsConfig()
@@ -235,8 +236,24 @@ def _layer_reference(task, smooth, regions, L: int):
                           base.t_s, base.xyyaw, reg_t, reg_lo, reg_hi)
 
 
-def _run_settings(cfg: SimulateConfig) -> LayerRunSettings:
-    """The domain's settings of every layer's closed loop, from the config."""
+def _start_branch(cfg: SimulateConfig, model, smooth) -> str | None:
+    """The class the start IK must stay in (None: any), from ``start_branch`` and the plan's spec."""
+    from armstone.errors import InputError
+    from armstone.plan.inputs import resolve_branch
+    from armstone.plan.problem import ValiditySpec
+
+    want = cfg.start_branch
+    if want == "plan":
+        want = ValiditySpec.load_dir(smooth.checked_dir()).branch if smooth.exists(ValiditySpec.FILE) else "any"
+    try:
+        return resolve_branch(want, model)
+    except ValueError as exc:
+        raise InputError(str(exc), key="start_branch") from exc
+
+
+def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSettings:
+    """The domain's settings of every layer's closed loop, from the config (``start_branch``: the
+    IK branch class of the start configuration, resolved against the plan)."""
     e = cfg.errors
     lag = e.drive_lag.response_time_s if e.drive_lag.enabled else 0.0
     servo = settings_from(ServoParams, cfg.servo)
@@ -251,7 +268,7 @@ def _run_settings(cfg: SimulateConfig) -> LayerRunSettings:
         compute_measured=cfg.delay.compute == "measured",
         mpc=cfg.mpc.to_settings(), mpc_rate_hz=cfg.mpc_rate_hz, max_ee_error_m=cfg.max_ee_error_m,
         q_start=cfg.q_start, start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
-        error_sources=tuple(name for name, block in e if block.enabled),
+        start_branch=start_branch, error_sources=tuple(name for name, block in e if block.enabled),
     )
 
 
@@ -308,8 +325,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     if bad or len(set(layers)) != len(layers) or layers != sorted(layers):
         raise InputError(f"layers must be distinct, increasing 0-based indices below {task.n_layers}; got {layers}",
                          key="layers")
-    run_settings = _run_settings(cfg)
-    settings = run_settings.mpc
+    settings = cfg.mpc.to_settings()
     regions = ctx.inputs.get("regions")
     if settings.uses_base_regions and regions is None:
         raise InputError(f"mpc mode {settings.mode!r} needs feasible regions: wire a 'regions' input",
@@ -321,6 +337,8 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             raise InputError(f"mpc.region_form 'abs' (Eq. 8's sigma (r - |e|)) needs symmetric regions, but those of "
                              f"layers {lopsided} are asymmetric: set regions.shape: symmetric, or mpc.region_form: "
                              f"two_sided", key="mpc.region_form")
+    start_branch = _start_branch(cfg, model, ctx.input("smooth")) if cfg.q_start is None else None
+    run_settings = _run_settings(cfg, start_branch)
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
     # One timeline for the run: each layer starts a tick after the previous one's last sample.

@@ -18,11 +18,11 @@ metrics:
     direction: lower
     tolerance: 0.0001
   irm.agreement:
-    value: 0.94
+    value: 0.97
     direction: higher
     tolerance: 0.03
   irm.print.fraction_ri_positive:
-    value: 0.203097
+    value: 0.198797
     direction: equal
     rel_tolerance: 0.05
   plan.layer0.success:
@@ -32,22 +32,22 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer0.min_ri:
-    value: 0.96
+    value: 0.985
     direction: higher
-    tolerance: 0.56
+    tolerance: 0.585
   smooth.layer0.contact_states:
     value: 0.0
     direction: lower
   smooth.layer0.path_length:
-    value: 1.906182
+    value: 2.685121
     direction: equal
     rel_tolerance: 0.25
   smooth.layer0.min_ri:
-    value: 0.64
+    value: 0.555
     direction: higher
-    tolerance: 0.24
+    tolerance: 0.155
   regions.layer0.region_mean_rx_m:
-    value: 0.213391
+    value: 0.173543
     direction: equal
     rel_tolerance: 0.3
   simulate.layer0.diverged:
@@ -59,6 +59,13 @@ metrics:
   simulate.layer0.loop_delay_base_ms:
     value: 60.0
     direction: equal
+  simulate.layer0.branch_share:     # the layer prints in one IK branch class (issue 13)
+    value: 1.0
+    direction: higher
+    tolerance: 0.0
+  simulate.layer0.branch_switches:
+    value: 0.0
+    direction: lower
   simulate.layer0.joint_limit_hits:
     value: 0.0
     direction: lower
@@ -66,11 +73,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 1.47999
+    value: 2.919994
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 4.428947
+    value: 6.346397
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -78,7 +85,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.654929
+    value: 0.785559
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -88,27 +95,34 @@ metrics:
     value: 0.0
     direction: lower
   plan.layer1.min_ri:
-    value: 0.68
+    value: 0.555
     direction: higher
-    tolerance: 0.28
+    tolerance: 0.155
   smooth.layer1.contact_states:
     value: 0.0
     direction: lower
   smooth.layer1.path_length:
-    value: 1.099034
+    value: 3.16939
     direction: equal
     rel_tolerance: 0.25
   smooth.layer1.min_ri:
-    value: 0.68
+    value: 0.555
     direction: higher
-    tolerance: 0.28
+    tolerance: 0.155
   regions.layer1.region_mean_rx_m:
-    value: 0.175787
+    value: 0.124935
     direction: equal
     rel_tolerance: 0.3
   simulate.layer1.diverged:
     value: 0.0
     direction: equal
+  simulate.layer1.branch_share:     # the layer prints in one IK branch class (issue 13)
+    value: 1.0
+    direction: higher
+    tolerance: 0.0
+  simulate.layer1.branch_switches:
+    value: 0.0
+    direction: lower
   simulate.layer1.joint_limit_hits:
     value: 0.0
     direction: lower
@@ -116,11 +130,11 @@ metrics:
     value: 0.0
     direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.87026
+    value: 2.483598
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 9.502422
+    value: 6.384645
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -128,15 +142,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.888601
+    value: 0.704058
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.175444
+    value: 2.701696
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.771819
+    value: 0.74479
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:

@@ -39,7 +39,7 @@ def make_plant(model: RobotModel, rng: np.random.Generator, *, friction: bool = 
     )
     amp = np.array([0.2, 1.0, 1.0, 0.2, 1.0, 0.2]) * jitter_amplitude_rad
     jit = JointJitter(jitter, amp, 3.0, 0.3, 0.2, dt_s, rng)
-    return Plant(robot, base, jit, ArmSag(sag, 0.004, 0.35, 0.75), model.base2arm, model.q_lower, model.q_upper,
+    return Plant(robot, base, jit, ArmSag(sag, 0.004, 0.35, 0.75, max_tilt_rad=0.0), model.base2arm, model.q_lower, model.q_upper,
                  model.qd_max, dt_s)
 
 
