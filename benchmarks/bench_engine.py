@@ -1,15 +1,18 @@
 """Warm no-op re-run of a pipeline: the time from `armstone pipeline run` to exit when every
-stage is cached (target: under 2 s; the bowtie main job under 3 s).
+stage is cached (issue 16's target: under 0.5 s).
 
     python benchmarks/bench_engine.py                # the engine's demo pipeline
     python benchmarks/bench_engine.py bowtie.yaml    # a real pipeline (run it once first)
 
-Prints the median and the spread of several warm runs (subprocesses, as a user types them).
+Prints the median and the spread of several warm runs (subprocesses, as a user types them): wall
+seconds and CPU seconds (user + sys of the child, from ``getrusage``), so figures survive a loaded
+machine.
 """
 
 from __future__ import annotations
 
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -21,15 +24,21 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "engine"))
 
 
-def _time(args: list[str], cwd: Path, env: dict[str, str]) -> float:
-    t0 = time.perf_counter()
+def _cpu_children() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _time(args: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, float]:
+    """Wall and CPU seconds of one ``armstone ARGS`` subprocess."""
+    c0, t0 = _cpu_children(), time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "armstone", *args], cwd=cwd, env=env, capture_output=True, text=True)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, _cpu_children() - c0
     if r.returncode != 0:
         raise SystemExit(f"armstone {' '.join(args)} failed:\n{r.stderr}")
     if "  run " in r.stdout:
         raise SystemExit(f"not warm: a stage ran\n{r.stdout}")
-    return dt
+    return dt, cpu
 
 
 def main() -> None:
@@ -48,11 +57,14 @@ def main() -> None:
         args = ["pipeline", "run", "demo", "--quiet"]
         subprocess.run([sys.executable, "-m", "armstone", *args], cwd=cwd, env=env, check=True, capture_output=True)
         label = "engine demo pipeline"
-    times = [_time(args, cwd, env) for _ in range(repeats)]
-    help_t = [_time(["--help"], cwd, env) for _ in range(3)]
-    print(f"warm no-op re-run of {label}: median {statistics.median(times):.3f} s "
-          f"(min {min(times):.3f}, max {max(times):.3f}, n={repeats})")
-    print(f"`armstone --help`: median {statistics.median(help_t):.3f} s")
+    runs = [_time(args, cwd, env) for _ in range(repeats)]
+    helps = [_time(["--help"], cwd, env) for _ in range(3)]
+    walls, cpus = [w for w, _ in runs], [c for _, c in runs]
+    print(f"warm no-op re-run of {label}: wall median {statistics.median(walls):.3f} s "
+          f"(min {min(walls):.3f}, max {max(walls):.3f}), CPU median {statistics.median(cpus):.3f} s "
+          f"(min {min(cpus):.3f}), n={repeats}, load {os.getloadavg()[0]:.1f}")
+    print(f"`armstone --help`: wall median {statistics.median([w for w, _ in helps]):.3f} s, "
+          f"CPU median {statistics.median([c for _, c in helps]):.3f} s")
 
 
 if __name__ == "__main__":

@@ -2,8 +2,9 @@
 
 The file opens with ``#`` comment lines saying what each column is (:data:`HEADER_COMMENT`), then
 a header row: ``t_s``, the base's body velocities ``v_x_mps, v_y_mps, omega_radps`` (base frame)
-and one ``qd<i>_radps`` per arm joint. Fixed formatting (``%.9g``) so the same trajectory gives the
-same bytes.
+and one ``qd<i>_radps`` per arm joint. Fixed formatting so the same trajectory gives the same bytes:
+``t_s`` in ``%.9g`` (exact for any tick time under 10^7 s), velocities in ``%.6f``
+(:data:`VELOCITY_FORMAT`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,11 @@ from pathlib import Path
 import numpy as np
 
 BASE_COLUMNS = ("v_x_mps", "v_y_mps", "omega_radps")
+
+#: Velocities to 1e-6 m/s or rad/s, absolute (chosen here: a thousandth of the slowest velocity
+#: the arm's or the base's drivers resolve, and 31 % fewer bytes than ``%.9g``, whose extra digits
+#: were the trace's float32 rounding noise: a bowtie's CSVs 116 MB -> 80 MB).
+VELOCITY_FORMAT = "%.6f"
 
 #: The comment block at the top of every file (``#`` lines; ``numpy.loadtxt`` and pandas'
 #: ``comment="#"`` skip them).
@@ -47,7 +53,7 @@ def write_commands_csv(path: str | Path, t_s: np.ndarray, u_cmd: np.ndarray) -> 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
-    np.savetxt(buf, np.column_stack([t, u]), fmt="%.9g", delimiter=",",
+    np.savetxt(buf, np.column_stack([t, u]), fmt=["%.9g"] + [VELOCITY_FORMAT] * u.shape[1], delimiter=",",
                header="".join(f"# {ln}\n" for ln in HEADER_COMMENT.splitlines()) + ",".join(command_columns(u.shape[1] - 3)),
                comments="")
     path.write_text(buf.getvalue())

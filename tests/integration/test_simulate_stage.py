@@ -142,7 +142,7 @@ def test_layers_files_and_metrics(tmp_path, store):
         np.testing.assert_allclose(bead.xyz_m, tr.ee_true[:, :3], atol=2.5e-7)  # the bead is the true path
         header, data = read_commands_csv(art.path(f"layer{L}/commands.csv"))
         assert len(header) == 10 and data.shape == (len(tr), 10)
-        np.testing.assert_allclose(data[:, 1:], tr.u_cmd, rtol=1.2e-7, atol=1e-12)  # the trace keeps float32
+        np.testing.assert_allclose(data[:, 1:], tr.u_cmd, rtol=1.2e-7, atol=5e-7)  # float32 trace; the CSV to 1e-6
         with open(art.path(f"layer{L}/log.mcap"), "rb") as f:
             reader = make_reader(f)
             summary = reader.get_summary()
@@ -150,10 +150,15 @@ def test_layers_files_and_metrics(tmp_path, store):
             tf_times = [m.log_time for _, c, m in reader.iter_messages(topics=["/tf"])]
         assert {"/tf", "/errors", "/solver", "/scene/bead", "/scene/reference"} <= topics
         assert ("/scene/earlier_beads" in topics) == (L == 1)  # layer 0's actual bead is layer 1's obstacle
-        # One timeline: layer 1 starts a tick after layer 0's last sample.
-        assert tf_times == (layer_start + np.round(tr.t_s * 1e9).astype(np.int64)).tolist()
+        # One timeline: layer 1 starts a tick after layer 0's last sample; /tf at the config's rate.
+        from armstone.sim.timeline import rate_ticks
+        from armstone.stages.simulate import LogConfig
+
+        t_ns = layer_start + np.round(tr.t_s * 1e9).astype(np.int64)
+        every = rate_ticks(tr.t_s, LogConfig().transform_rate_hz)  # the default, 25 Hz
+        assert tf_times == t_ns[every].tolist() and tf_times[0] == layer_start
         assert {"/robot_description", "/scene/robot"} <= topics
-        layer_start = tf_times[-1] + 10_000_000
+        layer_start = int(t_ns[-1]) + 10_000_000
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ def test_round_trip_and_header(tmp_path):
     header, data = read_commands_csv(p)
     assert header == command_columns(6) == ["t_s", "v_x_mps", "v_y_mps", "omega_radps"] + [f"qd{i}_radps" for i in range(1, 7)]
     np.testing.assert_allclose(data[:, 0], t, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(data[:, 1:], u, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(data[:, 1:], u, rtol=0, atol=5e-7 + 1e-15)  # 1e-6 resolution, rounded
     text = p.read_text()
     comment = [ln for ln in text.splitlines() if ln.startswith("# ")]
     assert text.count("\n") == 501 + len(comment)
