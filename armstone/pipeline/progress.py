@@ -107,17 +107,31 @@ class Reporter:
     """Console plus log file for one command. ``plain=None`` picks rich bars on a terminal."""
 
     def __init__(self, quiet: bool = False, plain: bool | None = None, stream: Any = None) -> None:
-        from rich.console import Console
-
         self.quiet = quiet
         self.stream = stream or sys.stdout
-        self.console = Console(file=self.stream, highlight=False, soft_wrap=True)
-        self.plain = (not self.console.is_terminal) if plain is None else plain
+        self._console: Any = None
+        self._plain = plain
         self.rich: Any = None
         self.logger = logging.getLogger("armstone.run")
         self.logger.setLevel(logging.INFO)
         self.logger.propagate = False
         self._file_handler: logging.Handler | None = None
+
+    @property
+    def console(self) -> Any:
+        """The rich console, made on first use: a quiet warm run never imports rich (84 ms)."""
+        if self._console is None:
+            from rich.console import Console
+
+            self._console = Console(file=self.stream, highlight=False, soft_wrap=True)
+        return self._console
+
+    @property
+    def plain(self) -> bool:
+        """Plain lines instead of rich bars (not a terminal, unless the caller said)."""
+        if self._plain is None:
+            self._plain = not self.console.is_terminal
+        return self._plain
 
     # ---- log file -------------------------------------------------------------------
     def log_to(self, path: Path) -> None:
@@ -170,7 +184,7 @@ class Reporter:
     @contextlib.contextmanager
     def live(self) -> Iterator[None]:
         """Show rich bars for the duration (a no-op when plain or quiet)."""
-        if self.plain or self.quiet:
+        if self.quiet or self.plain:
             yield
             return
         from rich.progress import BarColumn, MofNCompleteColumn, Progress as RichProgress, TextColumn, \

@@ -74,10 +74,15 @@ def _construct(node: yaml.Node, file: str, path: KeyPath, locs: dict[KeyPath, Lo
     return _Constructor("").construct_object(node)
 
 
+#: libyaml's parser when PyYAML has it (same nodes and marks; composing the smoke pipeline's 11
+#: files takes 0.03 s instead of 0.2 s of a warm no-op), else the pure-Python one.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def parse_located(text: str, file: str) -> Located:
     """Parse YAML text; syntax errors become :class:`InputError` with the line."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_LOADER)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = None if mark is None else mark.line + 1
