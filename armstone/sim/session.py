@@ -141,7 +141,9 @@ def write_layer_files(
     timings["write_trace_s"] = time.perf_counter() - t0
     if log_path is not None:
         t0 = time.perf_counter()
-        write_layer_log(log_path, trace, rates, print_path_xyz=ref.xyz_m, base_path_xyyaw=ref.base_xyyaw,
+        # The log shows what trace.npz holds (float32 poses): the doubles' zero low bits compress,
+        # 13.1 -> 8.9 MB of smoke's two logs.
+        write_layer_log(log_path, trace.as_stored(), rates, print_path_xyz=ref.xyz_m, base_path_xyyaw=ref.base_xyyaw,
                         earlier_beads_xyz=[b.extruded_xyz() for b in earlier], base_size_m=base_size_m,
                         bead_width_m=bead_width_m, start_ns=start_ns, robot=robot)
         timings["write_mcap_s"] = time.perf_counter() - t0

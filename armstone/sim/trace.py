@@ -18,7 +18,7 @@ are in the base frame.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -226,6 +226,12 @@ class SimTrace(LayerFile):
         out["meta"] = np.asarray(json.dumps(meta, sort_keys=True))
         out["format"] = np.asarray(FORMAT)
         return out
+
+    def as_stored(self) -> SimTrace:
+        """A copy with the :data:`FLOAT32` fields rounded to float32 (held as float64): what
+        :meth:`load` gives back from the file :meth:`save` writes."""
+        return replace(self, **{name: np.asarray(getattr(self, name)).astype(np.float32).astype(np.float64)
+                                            for name in FLOAT32})
 
     def timing_arrays(self) -> dict[str, np.ndarray]:
         """The wall-clock fields: each solve's time and the layer's wall and CPU time, s."""

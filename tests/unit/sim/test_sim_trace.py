@@ -167,3 +167,14 @@ def test_new_region_fields_round_trip_and_a_version_1_trace_reads_its_symmetric_
     v1 = SimTrace.load(tmp_path / "v1.npz")
     np.testing.assert_array_equal(v1.region_r_minus, tr.region_r_minus)
     np.testing.assert_array_equal(v1.region_r_plus, tr.region_r_minus)
+
+
+def test_as_stored_is_what_the_file_gives_back(tmp_path):
+    tr = random_trace(np.random.default_rng(4), n=50)
+    back = SimTrace.load(tr.save(tmp_path / "trace.npz"))
+    stored = tr.as_stored()
+    for name in FLOAT32:
+        assert getattr(stored, name).dtype == np.float64
+        np.testing.assert_array_equal(getattr(stored, name), getattr(back, name))
+    np.testing.assert_array_equal(stored.t_s, tr.t_s)  # float64 fields untouched
+    assert tr.ee_true.dtype == np.float64 and not np.array_equal(tr.ee_true, stored.ee_true)  # the original kept
