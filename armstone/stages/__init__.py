@@ -9,8 +9,10 @@ from __future__ import annotations
 import importlib
 import os
 from functools import cache
+from typing import TYPE_CHECKING
 
-from armstone.pipeline.stage import StageDef
+if TYPE_CHECKING:  # the CLI imports this module to register ``sweep``; the stages load on first use
+    from armstone.pipeline.stage import StageDef
 
 #: Registered stage name -> module defining it, in pipeline order.
 STAGE_MODULES: dict[str, str] = {
