@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import time
 from dataclasses import dataclass
 
@@ -28,6 +30,9 @@ class SmoothSettings:
     rate_hz : float
         Rate of the time-stamped reference.
     distance_weights : tuple of 5 floats
+    relax_sampling : {"ball", "gaussian_gap"}
+    relax_s_in_cost : bool
+        See :func:`armstone.plan.relax.relax`.
     """
 
     shortcut_passes: int = setting(1, ge=0, doc='random sweeps of the shortcut (paper Sec. IV-A: one)')
@@ -38,7 +43,17 @@ class SmoothSettings:
     rate_hz: float = setting(30.0, unit="Hz", gt=0,
             doc='rate of the time-stamped base reference, Hz (paper Sec. III-B: the MPC runs at 30 Hz)')
     distance_weights: tuple[float, float, float, float, float] = setting(AUTHORS_WEIGHTS,
-            doc="the planner's distance in Eq. 5, weights on x, y, cos theta, sin theta, s (the authors' planner)")
+            doc="the planner's distance in Eq. 5: || w * difference || with weights w on x, y, cos theta, sin theta, s; "
+                "the default, the square roots of the authors' (1, 1, 0.3, 0.3, 0.1), gives the authors' "
+                "sqrt(sum w d^2) (TCPPBasic +RRT/Node.m)")
+    relax_sampling: Literal["ball", "gaussian_gap"] = setting("ball",
+            doc="relax candidates: 'ball', uniform in the 4-ball of radius relax_radius about the node with "
+                "s_{i-1} < s* < s_{i+1} (paper Sec. IV-A's text), or 'gaussian_gap', x, y, theta normal with std "
+                "relax_radius and s* uniform over the whole gap (the authors' code, TCPPBasic "
+                "+RRT/teb_like_smooth.m). Chosen here: the paper's text, which the paper's results are described by")
+    relax_s_in_cost: bool = setting(True,
+            doc="whether the distances in Eq. 5's cost include the s term (the paper's dist); the authors' code "
+                "drops it (teb_like_smooth.m get_costs: sqrt(dist^2 - w_s ds^2))")
 
     def __post_init__(self) -> None:
         check_settings(self)
@@ -83,7 +98,7 @@ def smooth_layer(
     short = shortcut(nodes, checker, rng, passes=settings.shortcut_passes)
     t1 = time.perf_counter()
     relaxed, info = relax(short, checker, rng, settings.relax_radius, settings.relax_samples, settings.relax_passes,
-                          settings.distance_weights)
+                          settings.distance_weights, settings.relax_sampling, settings.relax_s_in_cost)
     t2 = time.perf_counter()
     w = settings.distance_weights
     stats = {

@@ -77,8 +77,9 @@ class TcppSettings:
             doc="after a time-out, how far beyond the tree's front to look for the point that blocks it, m (chosen "
                 'here)')
     distance_weights: tuple[float, float, float, float, float] = setting(AUTHORS_WEIGHTS,
-            doc="the authors' distance weights on x, y, cos theta, sin theta, s: RRT*'s path cost and the reported "
-                "length (the authors' planner)")
+            doc="RRT*'s path cost and the reported length: || w * difference || with weights w on x, y, cos theta, "
+                "sin theta, s; the default, the square roots of the authors' (1, 1, 0.3, 0.3, 0.1), gives the "
+                "authors' sqrt(sum w d^2) (TCPPBasic +RRT/Node.m)")
     objective: Literal["tcpp", "chart"] = setting("tcpp",
             doc="RRT*'s cost: the authors' distance between base states, or OMPL's chart path length")
 

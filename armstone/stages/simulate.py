@@ -63,12 +63,13 @@ class DriveLagConfig(StageConfig):
 
 
 class SagConfig(StageConfig):
-    """The end effector is lower at full arm stretch (paper Sec. V: about 4 mm)."""
+    """The end effector is lower, and tilted, at full arm stretch (paper Sec. V: about 4 mm lower)."""
 
     enabled: bool = Field(True, description="simulate it")
     max_drop_m: Metres = Field(0.004, ge=0, description="drop at full stretch, m (paper Sec. V)")
-    near_m: Metres = Field(0.2, ge=0, description="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest print point the mount reaches, configs/robot/armstone.yaml)")
-    far_m: Metres = Field(0.75, gt=0, description="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches)")
+    near_m: Metres = Field(0.25, ge=0, description="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest floor point with RI >= 0.4 ahead of the base's front face for configs/robot/armstone.yaml, whose arm axis is 0.225 m behind that face; 0.2 before issue 13's mount)")
+    far_m: Metres = Field(0.75, gt=0, description="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches, 0.72 m with RI >= 0.4 in the 5 cm map)")
+    max_tilt_rad: Radians = Field(0.005, ge=0, description="tilt of the nozzle at full stretch about the horizontal axis across the stretch, rad: the base pitching toward the arm's load (chosen here: the 4 mm drop over the 0.6 m from the front wheel axle, x = 0.3215 m in the authors' as_description/robots/as.generated.urdf, to the nozzle at full stretch is 6.7 mrad of pitch if it all came from the base; part of it is the arm's own flex, so 5 mrad)")
 
 
 class JitterConfig(StageConfig):
@@ -236,6 +237,7 @@ class SimulateConfig(StageConfig):
     q_start: list[float] | None = Field(None, description="arm start configuration, rad; default: IK onto each layer's first print point")
     start_ik_seeds: int = Field(192, ge=1, description="IK seeds tried for the start configuration (chosen here: the irm agreement check's setting; 48 missed the only collision-free branch beside the base at the start of bowtie layer 4)")
     start_ik_restarts: int = Field(16, ge=0, description="IK random restarts for the start configuration (chosen here: as the irm agreement check)")
+    start_branch: str = Field("plan", description="IK branch class of the start configuration: 'plan' (the class the base path was planned for, the smooth stage's validity.json), a class of armstone.robot.branches, or 'any' (chosen here: 'plan', since the MPC cannot change class while a layer prints)")
     contact_rate_hz: Hertz = Field(10.0, gt=0, description="rate of the base-footprint contact check against printed beads, Hz (chosen here)")
     mpc: MPCConfig = MPCConfig()
     errors: ErrorsConfig = ErrorsConfig()
@@ -269,10 +271,25 @@ def _layer_reference(task, smooth, regions, L: int):
                           base.t_s, base.xyyaw, reg_t, reg_lo, reg_hi)
 
 
+def _start_branch(cfg: SimulateConfig, model, smooth) -> str | None:
+    """The class the start IK must stay in (None: any), from ``start_branch`` and the plan's spec."""
+    from armstone.errors import InputError
+    from armstone.plan.inputs import resolve_branch
+    from armstone.plan.problem import ValiditySpec
+
+    want = cfg.start_branch
+    if want == "plan":
+        want = ValiditySpec.load_dir(smooth.checked_dir()).branch if smooth.exists(ValiditySpec.FILE) else "any"
+    try:
+        return resolve_branch(want, model)
+    except ValueError as exc:
+        raise InputError(str(exc), key="start_branch") from exc
+
+
 def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, on_progress, live=None,
-                  start_ns: int = 0):
+                  start_ns: int = 0, start_branch: str | None = None):
     """Build the plant, localisation and controller of one layer and run it (shown in ``live``, a
-    :class:`armstone.sim.live_view.LiveView`, when given)."""
+    :class:`armstone.sim.live_view.LiveView`, when given); the start IK stays in ``start_branch``."""
     from armstone.sim.arm_errors import ArmSag
     from armstone.sim.base_drive import BreakawayFriction, WheelSlip
     from armstone.sim.build import DriveParams, JitterParams, ServoParams, build_plant, layer_streams
@@ -312,7 +329,7 @@ def _simulate_one(cfg: SimulateConfig, model, ref, settings, region_frame: str, 
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=cfg.mpc_rate_hz,
                                     max_ee_error_m=cfg.max_ee_error_m, q_start=cfg.q_start, meta=meta,
                                     start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
-                                    on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
+                                    start_branch=start_branch, on_progress=on_progress, latency=latency, compute_from_solve_time=measured)
     finally:
         plant.close()
 
@@ -326,6 +343,7 @@ class _LayerJob:
     ref: Any
     settings: Any
     region_frame: str
+    start_branch: str | None = None
 
 
 def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int = 0):
@@ -336,7 +354,7 @@ def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int =
 
     try:
         return _simulate_one(job.cfg, job.model, job.ref, job.settings, job.region_frame, on_progress, live,
-                             start_ns), None
+                             start_ns, job.start_branch), None
     except SimulationDiverged as exc:
         if exc.trace is None:
             raise
@@ -352,7 +370,9 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, s
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.layer_log import LogRates
     from armstone.sim.timeline import rate_ticks
-    from armstone.sim.metrics import WALL_CLOCK_METRICS, layer_metrics
+    from armstone.robot.branches import branch_classes
+    from armstone.robot.kinematics import ArmKinematics
+    from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
     from armstone.sim.session import write_layer_files
     from armstone.sim.trace import SimTrace
     from armstone.task.layer import ORDER_STRIDE
@@ -374,6 +394,7 @@ def _finish_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, s
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
+    m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(timings)
     written = sum(timings.values())
@@ -431,6 +452,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             raise InputError(f"mpc.region_form 'abs' (Eq. 8's sigma (r - |e|)) needs symmetric regions, but those of "
                              f"layers {lopsided} are asymmetric: set regions.shape: symmetric, or mpc.region_form: "
                              f"two_sided", key="mpc.region_form")
+    start_branch = _start_branch(cfg, model, ctx.input("smooth")) if cfg.q_start is None else None
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
     # One timeline for the run: each layer starts a tick after the previous one's last sample.
@@ -443,7 +465,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     live = _live_view(cfg, model, task, robot)
     span = {L: float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers}
     todo = [L for L in layers if not ctx.units[f"layer{L}"].done]
-    jobs = [_LayerJob(cfg, model, refs[L], settings, region_frame) for L in todo]
+    jobs = [_LayerJob(cfg, model, refs[L], settings, region_frame, start_branch) for L in todo]
     with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar, contextlib.ExitStack() as stack:
         if live is not None:
             stack.callback(live.close)

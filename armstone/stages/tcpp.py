@@ -17,7 +17,7 @@ reason (reach, collision, or the time limit) and the path of a PNG of the spot.
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
@@ -31,6 +31,8 @@ class ValidityConfig(StageConfig):
 
     ri_bound: float = Field(0.4, ge=0, le=1, description="smallest RI of the print point seen from the base, print (nozzle-down) set (the authors' planner: 0.4)")
     footprint_margin_m: Metres = Field(0.02, ge=0, description="added to each side of the base box when checking it against printed material, m (chosen here: room for tracking error; the footprint map adds up to its slack_m more, conservatively)")
+    footprint_probe_m: Metres = Field(0.0, ge=0, description="collision-only probes: the footprint shifted this far ahead, behind, left and right must be free too, m; 0 = none (the authors' planner: 0.03, TCPPBasic +RRT/Node.m to6FakesAround; chosen here 0: the 2 cm margin already holds the MPC's centimetre base deviations, and the probes shrink the valid set four ways at once)")
+    footprint_probe_rad: Radians = Field(0.0, ge=0, description="collision-only probes: the footprint turned by +- this yaw must be free too, rad; 0 = none (the authors' planner: 0.03)")
     footprint_resolution_m: Metres = Field(0.01, gt=0, description="cell side of the footprint map, m (chosen here: the map's default; 6 cm slack at most)")
     footprint_yaw_bins: int = Field(90, ge=1, description="heading bins of the footprint map over [0, pi) (chosen here: 2 deg bins, the map's default)")
     motion_resolution_m: Metres = Field(0.02, gt=0, description="dense motion checks: largest step in base position and in s between checked states, m (chosen here: below the 2.5 cm voxel of the reachability map)")
@@ -39,6 +41,16 @@ class ValidityConfig(StageConfig):
     track_step_m: Metres = Field(0.0025, gt=0, description="spacing of the p(s) lookup table, m (chosen here: the task's 2.5 mm sampling, paper Sec. VI)")
     reach_extent_m: Metres = Field(1.5, gt=0, description="half-width of the square around the base searched for reachable print points, m (chosen here: beyond the xArm6's 0.7 m reach from a mount at the base's front)")
     reach_step_m: Metres = Field(0.01, gt=0, description="grid step of that search, m (chosen here)")
+    branch: str = Field("home", description="IK branch class the robot prints in, whose RI counts: a class of armstone.robot.branches (front-up, front-down, back-up, back-down: shoulder and elbow), 'home' (the class of the robot's q_home, elbow up and facing the print for the default robot) or 'any' (a voxel counts if any branch reaches it). Chosen here: 'home', because the MPC cannot switch branch within a layer, so an RI reached only by another branch is unusable; the authors' planner has no branch information (TCPPBasic)")
+
+    @field_validator("branch")
+    @classmethod
+    def _known_branch(cls, v: str) -> str:
+        from armstone.robot.branches import BRANCH_NAMES
+
+        if v not in ("home", "any", *BRANCH_NAMES):
+            raise ValueError(f"unknown branch {v!r}: use 'home', 'any' or one of {', '.join(BRANCH_NAMES)}")
+        return v
 
 
 #: RRT* (armstone.plan.tcpp_settings.TcppSettings documents each key, with its source).
@@ -81,7 +93,8 @@ def validity_spec(cfg: ValidityConfig):
         footprint_resolution_m=cfg.footprint_resolution_m, footprint_yaw_bins=cfg.footprint_yaw_bins,
         resolution_m=cfg.motion_resolution_m, resolution_rad=cfg.motion_resolution_rad,
         track_step_m=cfg.track_step_m, anchor_smoothing_m=cfg.anchor_smoothing_m,
-        reach_extent_m=cfg.reach_extent_m, reach_step_m=cfg.reach_step_m,
+        reach_extent_m=cfg.reach_extent_m, reach_step_m=cfg.reach_step_m, branch=cfg.branch,
+        footprint_probe_m=cfg.footprint_probe_m, footprint_probe_rad=cfg.footprint_probe_rad,
     )
 
 
