@@ -203,8 +203,9 @@ class LogConfig(StageConfig):
     csv: bool = Field(True, description="write layer<L>/commands.csv")
     transform_rate_hz: Hertz = Field(25.0, ge=0, description="/tf rate, Hz (chosen here: a visualisation rate, "
                                      "every 4th 100 Hz tick so the frames come a steady 40 ms apart; at 100 Hz the "
-                                     "arm's 13 frames a tick were two thirds of the log, 471 MB of a bowtie's "
-                                     "logs against 134 MB now; trace.npz keeps every tick)")
+                                     "arm's 13 frames a tick were most of the log: smoke's logs scaled to the "
+                                     "bowtie's 8,655 s were 471 MB, 170 MB with /tf at 25 Hz, /errors at 50 Hz "
+                                     "and float32 values; trace.npz keeps every tick)")
     plot_rate_hz: Hertz = Field(50.0, ge=0, description="/errors rate, Hz (chosen here: every 2nd tick, "
                                 "enough to plot a 30 Hz controller's errors; the metrics and trace.npz use every tick)")
     state_rate_hz: Hertz = Field(20.0, ge=0, description="/state rate (joints, commands), Hz (chosen here: enough to plot them; every 100 Hz command is in commands.csv, and half a million messages a layer would dominate writing the log)")
@@ -542,7 +543,7 @@ def _planned_bead(layer):
 
 STAGE = StageDef(
     name="simulate",
-    version="7",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, commands.csv velocities to 1e-6, bead.npz deflated
+    version="7",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={
