@@ -16,9 +16,9 @@ import numpy as np
 
 BASE_COLUMNS = ("v_x_mps", "v_y_mps", "omega_radps")
 
-#: Velocities to 1e-6 m/s or rad/s, absolute (chosen here: a thousandth of the slowest velocity
-#: the arm's or the base's drivers resolve, and 31 % fewer bytes than ``%.9g``, whose extra digits
-#: were the trace's float32 rounding noise: a bowtie's CSVs 116 MB -> 80 MB).
+#: Velocities to 1e-6 m/s or rad/s, absolute (chosen here: held for a 10 ms tick, the rounding
+#: moves a joint or the base by at most 5e-9 rad or m, far below the 1 mm the evaluation resolves;
+#: 31 % fewer bytes than ``%.9g``: smoke's CSVs scaled to the bowtie, 116 MB -> 80 MB).
 VELOCITY_FORMAT = "%.6f"
 
 #: The comment block at the top of every file (``#`` lines; ``numpy.loadtxt`` and pandas'
