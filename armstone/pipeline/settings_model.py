@@ -68,7 +68,13 @@ def config_model(cls: type, name: str, module: str, doc: str | None = None, *, e
         raise TypeError(f"{name}: the base {base.__name__} may not declare fields")
     model = create_model(name, __base__=base, __module__=module, **fields)
     model.__doc__ = doc or cls.__doc__
+    model.__settings_class__ = cls  # what it was derived from: a config file need not repeat its defaults
     return model
+
+
+def derived_from(model: type) -> type | None:
+    """The settings dataclass ``model`` was derived from by :func:`config_model`, or None."""
+    return getattr(model, "__settings_class__", None)
 
 
 def _is_optional(tp: Any) -> bool:

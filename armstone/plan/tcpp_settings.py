@@ -54,11 +54,12 @@ class TcppSettings:
             doc='RRT* steering range in the chart metric (chosen here: 10 m of s or 1 m of base offset per step)')
     goal_bias: float = setting(0.05, ge=0, le=1, doc="probability of sampling the end-of-layer goal (OMPL's default)")
     rewire_factor: float = setting(1.1, gt=0, doc="RRT* rewiring factor (OMPL's default)")
-    weight_s: float = setting(0.1, gt=0, doc="chart metric weight on s (the authors' weight on s)")
+    weight_s: float = setting(0.1, gt=0, doc="chart metric weight on s (the authors' 0.1 on s, TCPPBasic +RRT/Node.m)")
     weight_offset: float = setting(1.0, gt=0,
-            doc="chart metric weight on the base offset q, per m (the authors' weight on x, y)")
+            doc="chart metric weight on the base offset q, per m (the authors' 1 on x, y, TCPPBasic +RRT/Node.m)")
     weight_yaw: float = setting(0.3, gt=0,
-            doc="chart metric weight on the relative yaw psi, per rad (the authors' weight on cos/sin theta)")
+            doc="chart metric weight on the relative yaw psi, per rad (the authors' 0.3 on cos/sin theta, "
+                "TCPPBasic +RRT/Node.m)")
     graph_growth: float = setting(2.0, ge=1,
             doc='after the first solution keep going until the graph has this many times its size (paper Sec. IV-A:'
                 ' doubled)')

@@ -1,6 +1,6 @@
 # Closed-loop simulation with the paper's hardware error sources on (Sec. II-C, V, VI-B).
-# Every value repeats the stage's default so the file reads as the full story; see
-# `armstone stages simulate` for each key's unit and source. Nest an MPC block under `mpc:`
+# The blocks derived from the domain's settings carry only what differs from their defaults; see
+# `armstone stages simulate` for each key's default, unit and source. Nest an MPC block under `mpc:`
 # (configs/mpc/*.yaml) and a localisation block under `localisation:` (configs/sim/localisation/).
 seed: 0
 layers: null              # all layers; the paper's Table I runs [0, 1, 2] per mode and [3, 4] in hybrid
@@ -11,30 +11,14 @@ start_ik_seeds: 192       # chosen here: as the irm agreement check (48 missed a
 start_ik_restarts: 16
 contact_rate_hz: 10
 
+# errors: friction, slip, sag and jitter are on at their defaults, each documented with its source
+# in armstone/sim (BreakawayFriction, WheelSlip, ArmSag, JitterParams; `armstone stages simulate`):
+# breakaway friction at low base speed (Sec. II-C), odometry drift (Sec. VI-B), the EE about 4 mm
+# lower at full stretch and tilted with it (Sec. V), the xArm's low-speed jitter (Sec. V).
 errors:
-  friction:               # breakaway friction at low base speed (Sec. II-C)
-    enabled: true
-    breakaway_speed_mps: 0.015
-    stop_speed_mps: 0.005
-  slip:                   # wheel slip: odometry drifts (Sec. VI-B)
-    enabled: true
-    scale_std: 0.02
-    noise_std: 0.05
   drive_lag:              # the wheels' speed loop
     enabled: true
     response_time_s: 0.05
-  sag:                    # EE about 4 mm lower at full stretch (Sec. V), and tilted with it
-    enabled: true
-    max_drop_m: 0.004
-    near_m: 0.25          # the closest floor print point of the mount (0.225 m to the front face)
-    far_m: 0.75
-    max_tilt_rad: 0.005   # base pitch at full stretch (chosen here; `armstone stages simulate`)
-  jitter:                 # xArm low-speed jitter: 0.6 mm mean, 1.9 mm max EE error, base still (Sec. V)
-    enabled: true
-    amplitude_rad: [2.9e-4, 1.45e-3, 1.45e-3, 2.9e-4, 1.45e-3, 2.9e-4]
-    frequency_hz: 3.0
-    damping: 0.3
-    fade_speed_radps: 0.2
 
 drive:
   rate_hz: 50             # holonomic controller, Sec. III-C
@@ -42,11 +26,7 @@ drive:
   half_length_m: 0.3
   half_width_m: 0.26
 
-servo:
-  rate_hz: 100            # joint velocities at 100 Hz, Sec. III-C
-  max_torque_nm: 50.0
-  solver_iterations: 10
-  gravity_mps2: 9.81
+# servo: at its defaults (armstone/sim ServoParams): joint velocities at 100 Hz (Sec. III-C).
 
 localisation:
   kind: external          # OptiTrack for the bowtie runs, Sec. VI-A

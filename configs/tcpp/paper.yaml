@@ -28,33 +28,10 @@ validity:                     # isValid(b) = reach to p(s) and a footprint off e
   # bowtie layer 4 is planned through RI only another branch reaches, which the MPC cannot follow.
   branch: home
 
-planner:                      # OMPL RRT* over the chart (s, base offset, relative yaw)
-  range: 1.0
-  goal_bias: 0.05
-  rewire_factor: 1.1
-  weight_s: 0.1               # chart metric weights, after the authors' 0.1 on s ...
-  weight_offset: 1.0          # ... 1 on x, y ...
-  weight_yaw: 0.3             # ... and 0.3 on cos/sin theta
-  # RRT*'s cost: || w * difference || on (x, y, cos theta, sin theta, s); these are the square
-  # roots of the authors' (1, 1, 0.3, 0.3, 0.1), so the cost is their sqrt(sum w d^2)
-  # (TCPPBasic +RRT/Node.m). Today's earlier [1, 1, 0.3, 0.3, 0.1] weighed s 10x less.
-  distance_weights: [1.0, 1.0, 0.5477225575051661, 0.5477225575051661, 0.31622776601683794]
-  objective: tcpp
-  graph_growth: 2.0           # "until the size of the underlying graph has doubled"
-  time_limit_s: 300           # per layer
-  start_samples: 16
-  goal_samples: 64
-  sample_batch: 512
-  sample_batches: 8
-  precheck_step_m: 0.1
-  precheck_samples: 1
-  frontier_scan_m: 1.0
-
-transit:                      # the drive between layers, through free floor
-  time_limit_s: 30
-  range_m: 0.5
-  margin_m: 1.5
-  shortcut_passes: 3
+# planner: (OMPL RRT* over the chart) and transit: (the drive between layers) keep their
+# defaults, each documented with its source in armstone/plan/tcpp_settings.py and
+# armstone/plan/transit.py (`armstone stages tcpp`): among them the authors' metric and cost
+# weights (TCPPBasic +RRT/Node.m) and Sec. IV-A's graph doubling.
 
 checks:                       # the dense check of each finished path
   clearance_step_m: 0.2

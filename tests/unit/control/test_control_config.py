@@ -41,16 +41,12 @@ def test_overriding_the_mode_of_a_merged_mode_file_brings_that_modes_weight(mode
         assert MPCConfig.model_validate(cfg).to_settings().w_base == (w, w, w), other
 
 
-def test_every_default_file_key_is_a_field_with_its_default():
+def test_the_default_file_gives_the_defaults():
+    """configs/mpc/default.yaml carries only what differs from MPCSettings' defaults (none today;
+    tests/unit/plan/test_plan_configs.py flags a repeated default), so it parses to them."""
     cfg = yaml.safe_load((CONFIGS / "default.yaml").read_text())
-    assert set(cfg) == set(MPCConfig.model_fields)
-    parsed = MPCConfig.model_validate(cfg)
-    for key, field in MPCConfig.model_fields.items():
-        value, default = getattr(parsed, key), field.default
-        if isinstance(default, float):
-            assert value == pytest.approx(default, rel=1e-9), key
-        else:
-            assert value == default, key
+    assert MPCConfig.model_validate(cfg) == MPCConfig()
+    assert MPCConfig.model_validate(cfg).to_settings() == MPCConfig().to_settings()
 
 
 def test_barrier_file_validates():

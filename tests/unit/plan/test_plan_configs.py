@@ -1,15 +1,22 @@
 """The stage configs: every key documented with where its default comes from, and the files in
-configs/tcpp/ repeat the defaults (so they read as the full story)."""
+configs/ carry only what differs from the defaults (for the blocks derived from domain settings)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import typing
+
 import pytest
 import yaml
 from pydantic import BaseModel
 
+from armstone.pipeline.settings_model import derived_from
+from armstone.stages.irm import IrmConfig
+from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
+from armstone.stages.robot import RobotConfig
+from armstone.stages.simulate import LocalisationConfig, SimulateConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import TcppConfig
 
@@ -31,20 +38,69 @@ def test_every_key_is_documented(model):
         assert f.description, f"{model.__name__}.{name} has no description"
 
 
-@pytest.mark.parametrize("path, model", [("default.yaml", TcppConfig), ("smooth.yaml", SmoothConfig),
-                                         ("regions.yaml", RegionsConfig)])
-def test_config_files_repeat_the_defaults(path, model):
-    data = yaml.safe_load((ROOT / "configs" / "tcpp" / path).read_text())
-    assert model.model_validate(data) == model()
-    # and name every key
-    flat = {k for k, _ in _fields(model)}
-    def keys(d, prefix=""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                yield from keys(v, f"{prefix}{k}.")
-            else:
-                yield f"{prefix}{k}"
-    assert set(keys(data)) == flat
+def _sub_model(annotation) -> type[BaseModel] | None:
+    for tp in (annotation, *typing.get_args(annotation)):
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            return tp
+    return None
+
+
+def repeated_defaults(model: type[BaseModel], data: dict, prefix: str = ""):
+    """The dotted keys of ``data`` (a config file for ``model``) whose value, parsed, equals the
+    default of a block derived from a domain settings dataclass."""
+    for key, value in data.items():
+        f = model.model_fields.get(key)
+        if f is None:
+            continue  # unknown keys are refused by the model itself
+        sub = _sub_model(f.annotation)
+        if sub is not None and isinstance(value, dict):
+            yield from repeated_defaults(sub, value, f"{prefix}{key}.")
+        elif derived_from(model) is not None and getattr(model.model_validate({key: value}), key) == getattr(model(), key):
+            yield f"{prefix}{key}"
+
+
+#: Files whose `mode` names the preset they are, on purpose: merged after another mode file they must win.
+_MODE_FILES = {"mpc/hybrid.yaml", "mpc/quadratic.yaml", "mpc/barrier.yaml"}
+
+
+def _config_files():
+    for path in sorted((ROOT / "configs").rglob("*.yaml")):
+        rel = path.relative_to(ROOT / "configs").as_posix()
+        if rel.startswith("tcpp/smooth"):
+            yield rel, SmoothConfig
+        elif rel.startswith("tcpp/regions"):
+            yield rel, RegionsConfig
+        elif rel.startswith("tcpp/"):
+            yield rel, TcppConfig
+        elif rel.startswith("irm/"):
+            yield rel, IrmConfig
+        elif rel.startswith("mpc/"):
+            yield rel, MPCConfig
+        elif rel.startswith("sim/localisation/"):
+            yield rel, LocalisationConfig
+        elif rel.startswith("sim/"):
+            yield rel, SimulateConfig
+        elif rel.startswith("robot/"):
+            yield rel, RobotConfig
+        else:
+            raise AssertionError(f"configs/{rel}: which stage config does it belong to? (add it here)")
+
+
+@pytest.mark.parametrize("rel, model", list(_config_files()), ids=lambda v: v if isinstance(v, str) else "")
+def test_config_files_never_repeat_a_default(rel, model):
+    """A config file carries only what differs from the defaults (whose source is in the settings
+    dataclass's field documentation): a key equal to its default, in a block derived from a domain
+    settings dataclass, is flagged."""
+    data = yaml.safe_load((ROOT / "configs" / rel).read_text()) or {}
+    model.model_validate(data)
+    repeated = [k for k in repeated_defaults(model, data) if not (rel in _MODE_FILES and k == "mode")]
+    assert not repeated, f"configs/{rel} repeats the defaults of {repeated}: remove them (their source is in `armstone stages`)"
+
+
+def test_a_repeated_default_is_flagged():
+    assert list(repeated_defaults(TcppConfig, {"planner": {"range": 1.0, "goal_bias": 0.5}})) == ["planner.range"]
+    assert list(repeated_defaults(SimulateConfig, {"errors": {"sag": {"max_drop_m": 0.004}}})) == ["errors.sag.max_drop_m"]
+    assert list(repeated_defaults(MPCConfig, {"horizon_s": 4.0, "n_intervals": 31})) == ["horizon_s"]
 
 
 def test_unknown_keys_and_bad_units_are_refused():
