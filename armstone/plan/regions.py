@@ -25,18 +25,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 
 from armstone.io.artifact_files import LayerFile, open_npz
+from armstone.plan.regions_settings import SHAPES, RegionShape
 from armstone.plan.validity import StateValidity
 
 _FORMAT = "armstone.plan.FeasibleRegions/2"
 _FORMAT_V1 = "armstone.plan.FeasibleRegions/1"  # symmetric only: no r_minus, r_plus, shape
 
-RegionShape = Literal["asymmetric", "symmetric"]
-SHAPES: tuple[str, ...] = ("asymmetric", "symmetric")
 
 
 def region_extents(

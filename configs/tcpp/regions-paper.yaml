@@ -8,5 +8,3 @@ cap_rad: 0.225                # the same loop on theta
 extra_spacing_m: 0.0          # at the nodes only (the paper; RRT.m loops over the base poses)
 shape: symmetric              # Eq. 7: |x - x_ref| <= r, r the smaller side (RRT.m breaks on either side)
 ri_bound: 0.3                 # TCPPBasic +RRT/entry_point.m: scene.iriThreshold = 0.3 before the ellipses
-plot: true
-plot_dpi: 120

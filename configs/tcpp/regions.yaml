@@ -1,11 +1,6 @@
-# Feasible regions (paper Sec. IV-B b, Eq. 7), stage `regions`. Every value repeats the stage's
-# default; `armstone stages regions` gives each key's unit and source.
-epsilon_m: 0.03               # Sec. IV-B
-epsilon_rad: 0.03             # Sec. IV-B
-cap_m: 0.25                   # the authors' cap on r_x, r_y
-cap_rad: 0.2                  # the authors' cap on r_theta
-extra_spacing_m: 0.25         # also at reference points 0.25 m of s apart; 0 = nodes only (the paper)
-shape: asymmetric             # x_ref - r_minus <= x <= x_ref + r_plus; symmetric = Eq. 7's r both sides (the paper)
-ri_bound: null                # the plan's 0.4 (the authors' regions: 0.3; configs/tcpp/regions-paper.yaml)
-plot: true
-plot_dpi: 120
+# Feasible regions (paper Sec. IV-B b, Eq. 7), stage `regions`: every key at its default, each
+# documented with its source in armstone/plan/regions_settings.py (`armstone stages regions`):
+# epsilon 0.03 (Sec. IV-B), the authors' caps 0.25 m and 0.2 rad, extra points every 0.25 m of s,
+# each side's own increment (asymmetric), the plan's RI bound (the authors' regions: 0.3, see
+# configs/tcpp/regions-paper.yaml). Set a key here only to depart from them.
+{}

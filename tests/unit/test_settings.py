@@ -11,6 +11,7 @@ from pydantic import ValidationError
 
 from armstone.control.settings import MPCSettings
 from armstone.pipeline.settings_model import config_model, settings_from
+from armstone.plan.regions_settings import RegionSettings
 from armstone.plan.smoothing import SmoothSettings
 from armstone.plan.tcpp_settings import TcppSettings
 from armstone.plan.transit import TransitSettings
@@ -21,6 +22,7 @@ from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import JitterParams, ServoParams
 from armstone.stages.mpc_config import MPCConfig
+from armstone.stages.regions import RegionsConfig
 from armstone.stages.simulate import FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
@@ -81,6 +83,7 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (ArmSag, SagConfig, set()),
     (JitterParams, JitterConfig, set()),
     (ServoParams, ServoConfig, set()),
+    (RegionSettings, RegionsConfig, set()),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
@@ -101,3 +104,14 @@ def test_the_mpc_needs_two_intervals_in_the_domain_as_at_the_door() -> None:
         MPCConfig(n_intervals=1)
     with pytest.raises(ValidationError, match="exceeds horizon_s"):  # the domain's check across fields, at the door
         MPCConfig(n_intervals=200)
+
+
+def test_the_regions_settings_refuse_what_their_config_refuses() -> None:
+    with pytest.raises(ValueError, match="shape"):
+        RegionSettings(shape="round")
+    with pytest.raises(ValueError, match="ri_bound"):
+        RegionSettings(ri_bound=1.5)
+    with pytest.raises(ValidationError):
+        RegionsConfig(ri_bound=1.5)
+    assert settings_from(RegionSettings, RegionsConfig(epsilon_m="2.5 cm", ri_bound=0.3)) == RegionSettings(
+        epsilon_m=0.025, ri_bound=0.3)
