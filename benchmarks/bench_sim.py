@@ -101,6 +101,7 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     from armstone.sim.localisation import build_localisation
     from armstone.sim.mpc_adapter import mpc_controller_for_layer
     from armstone.sim.session import simulate_print_layer, write_layer_files
+    from armstone.stages.simulate import delay_settings
 
     model = RobotModel.load(ROBOT_JSON)
     e = cfg.errors
@@ -113,7 +114,7 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
                         settings_from(JitterParams, e.jitter), rd, rj)
     loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rl)
     settings = cfg.mpc.to_settings()
-    latency = cfg.delay.latency(cfg.localisation.kind, plant.dt)
+    latency = delay_settings(cfg.delay).latency(cfg.localisation.kind, plant.dt)
     measured = cfg.delay.compute == "measured"
     ctl = mpc_controller_for_layer(model, settings, ref, settings.region_frame, latency=latency,
                                    base_rate_hz=cfg.drive.rate_hz, compute_from_solve_time=measured)

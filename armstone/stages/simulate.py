@@ -33,6 +33,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
+from armstone.control.delay_settings import BaseMeasurementDelays, DelaySettings
 from armstone.io.run_clock import DEFAULT_RUN_START_UTC
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
@@ -112,57 +113,19 @@ class LocalisationConfig(StageConfig):
         return {}
 
 
-class BaseMeasurementDelayConfig(StageConfig):
-    """Age of the base pose the controller reads, per localisation kind, s."""
-
-    external: Seconds = Field(0.01, ge=0, le=1, description="external tracking, s (chosen here: motion capture "
-                              "at 100-240 Hz plus its processing and the network; the paper gives no figure)")
-    odometry: Seconds = Field(0.02, ge=0, le=1, description="wheel odometry, s (the authors' mecanum controller "
-                              "publishes odometry at 50 Hz: ArmStone as_control/as_control/config/base_controllers.yaml, "
-                              "publish_rate: 50)")
-    slam: Seconds = Field(0.02, ge=0, le=1, description="SLAM (odometry composed with map2odom), s (slam_toolbox "
-                          "publishes map2odom every 0.02 s on top of the 50 Hz odometry: ArmStone "
-                          "as_localisation/as_base_localisation/config/localisation.yaml, transform_publish_period)")
+BaseMeasurementDelayConfig = config_model(BaseMeasurementDelays, "BaseMeasurementDelayConfig", __name__)
+#: The delays (armstone.control.delay_settings.DelaySettings documents each, with its source).
+DelayConfig = config_model(
+    DelaySettings, "DelayConfig", __name__, exclude=("base_measurement_s",),
+    extra={"base_measurement_s": (BaseMeasurementDelayConfig, Field(default_factory=BaseMeasurementDelayConfig,
+                                  description=BaseMeasurementDelays.__doc__))},
+)
 
 
-class DelayConfig(StageConfig):
-    """Delays between sensing and acting (the robot's ROS stack; none in the paper's model).
-
-    Each counts in whole plant ticks (10 ms), rounded up. Defaults: 50 ms from joint reading to
-    arm motion (10 + 30 + 10) and 60 ms from base pose to base motion (10 + 30 + 20, external
-    tracking), before the base controller's 50 Hz hold and the wheels' lag. The MPC compensates
-    them when ``mpc.delay_compensation`` is ``predict``, assuming the values set here.
-    """
-
-    arm_measurement_s: Seconds = Field(0.01, ge=0, le=1, description="age of the joint readings, s (one cycle of the "
-                                       "authors' 100 Hz ros_control loop that reads the xArm: ArmStone "
-                                       "as_control/as_control/src/armstone_hw_interface_node.cpp, ros::Rate(100))")
-    base_measurement_s: BaseMeasurementDelayConfig = BaseMeasurementDelayConfig()
-    compute: Literal["fixed", "measured"] = Field("fixed", description="compute delay: 'fixed' (compute_s) or "
-                                                  "'measured' (each solve's own wall time: results then depend on "
-                                                  "the machine and its load)")
-    compute_s: Seconds = Field(0.03, ge=0, le=1, description="from the state a solve starts from to its policy "
-                               "taking effect, s (chosen here: within the 33 ms period of the 30 Hz MPC, paper "
-                               "Sec. III-B, as OCS2's MRT swaps in a policy when its solve ends)")
-    arm_actuation_s: Seconds = Field(0.01, ge=0, le=1, description="from sending a joint-velocity command to the "
-                                     "arm holding it, s (chosen here: the next write of the 100 Hz ros_control loop)")
-    base_actuation_s: Seconds = Field(0.02, ge=0, le=1, description="from sending a base velocity to the base "
-                                      "controller holding it, s (chosen here: one cycle of the 50 Hz holonomic "
-                                      "controller and its VESC serial drivers, ArmStone "
-                                      "as_control/as_control/config/hw.interfaces.yaml)")
-
-    def latency(self, localisation: str, dt_s: float):
-        """The delays in plant ticks (:class:`armstone.control.delay.LoopLatency`)."""
-        from armstone.control.delay import LoopLatency, ticks_of
-
-        return LoopLatency(
-            dt_s=dt_s,
-            arm_measurement=ticks_of(self.arm_measurement_s, dt_s),
-            base_measurement=ticks_of(getattr(self.base_measurement_s, localisation), dt_s),
-            compute=ticks_of(self.compute_s, dt_s),
-            arm_actuation=ticks_of(self.arm_actuation_s, dt_s),
-            base_actuation=ticks_of(self.base_actuation_s, dt_s),
-        )
+def delay_settings(cfg) -> DelaySettings:
+    """The domain's delays from the ``delay:`` block."""
+    return settings_from(DelaySettings, cfg, base_measurement_s=settings_from(BaseMeasurementDelays,
+                                                                               cfg.base_measurement_s))
 
 
 class LogConfig(StageConfig):
@@ -269,7 +232,7 @@ def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSett
         servo=servo, friction=settings_from(BreakawayFriction, e.friction), slip=settings_from(WheelSlip, e.slip),
         sag=settings_from(ArmSag, e.sag), jitter=settings_from(JitterParams, e.jitter),
         localisation_kind=cfg.localisation.kind, localisation_params=cfg.localisation.params(),
-        latency=cfg.delay.latency(cfg.localisation.kind, 1.0 / servo.rate_hz),
+        latency=delay_settings(cfg.delay).latency(cfg.localisation.kind, 1.0 / servo.rate_hz),
         compute_measured=cfg.delay.compute == "measured",
         mpc=cfg.mpc.to_settings(), mpc_rate_hz=cfg.mpc_rate_hz, max_ee_error_m=cfg.max_ee_error_m,
         q_start=cfg.q_start, start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,

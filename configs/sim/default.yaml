@@ -31,17 +31,11 @@ drive:
 localisation:
   kind: external          # OptiTrack for the bowtie runs, Sec. VI-A
 
-delay:                    # sensing to acting, in 10 ms ticks (rounded up); the MPC predicts over them
-  arm_measurement_s: 0.01 # one 100 Hz ros_control read (authors' armstone_hw_interface_node.cpp)
-  base_measurement_s:
-    external: 0.01        # chosen here: motion capture plus network
-    odometry: 0.02        # odometry published at 50 Hz (authors' base_controllers.yaml)
-    slam: 0.02            # map2odom every 0.02 s (authors' localisation.yaml)
-  compute: fixed          # or measured: each solve's own wall time (machine-dependent)
-  compute_s: 0.03         # chosen here: inside the 30 Hz MPC period (Sec. III-B)
-  arm_actuation_s: 0.01   # chosen here: the next 100 Hz ros_control write
-  base_actuation_s: 0.02  # chosen here: one 50 Hz base-controller cycle
-                          # total: 50 ms joint reading -> arm, 60 ms base pose -> base
+# delay: at its defaults, each documented with its source in armstone/control/delay_settings.py
+# (`armstone stages simulate`): sensing to acting in 10 ms ticks (rounded up), the MPC predicting over
+# them; one 100 Hz ros_control read of the joints, the base pose's age per localisation (authors'
+# base_controllers.yaml, localisation.yaml), 30 ms compute inside the 30 Hz period, one 100 Hz arm
+# write, one 50 Hz base-controller cycle: 50 ms joint reading -> arm, 60 ms base pose -> base.
 
 log:
   mcap: true

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import pytest
 from pydantic import ValidationError
 
+from armstone.control.delay_settings import BaseMeasurementDelays, DelaySettings
 from armstone.control.settings import MPCSettings
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.plan.regions_settings import RegionSettings
@@ -23,6 +24,7 @@ from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import JitterParams, ServoParams
 from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
+from armstone.stages.simulate import BaseMeasurementDelayConfig, DelayConfig, delay_settings
 from armstone.stages.simulate import FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
@@ -84,6 +86,8 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (JitterParams, JitterConfig, set()),
     (ServoParams, ServoConfig, set()),
     (RegionSettings, RegionsConfig, set()),
+    (BaseMeasurementDelays, BaseMeasurementDelayConfig, set()),
+    (DelaySettings, DelayConfig, {"base_measurement_s"}),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
@@ -115,3 +119,16 @@ def test_the_regions_settings_refuse_what_their_config_refuses() -> None:
         RegionsConfig(ri_bound=1.5)
     assert settings_from(RegionSettings, RegionsConfig(epsilon_m="2.5 cm", ri_bound=0.3)) == RegionSettings(
         epsilon_m=0.025, ri_bound=0.3)
+
+
+def test_the_delays_count_in_ticks_in_the_domain() -> None:
+    """50 ms joint reading -> arm, 60 ms base pose -> base with external tracking (DelaySettings' doc)."""
+    lat = delay_settings(DelayConfig()).latency("slam", 0.01)
+    assert (lat.arm_measurement, lat.base_measurement, lat.compute, lat.arm_actuation, lat.base_actuation) == (1, 2, 3, 1, 2)
+    assert DelaySettings().latency("external", 0.01).base_measurement == 1
+    cfg = DelayConfig.model_validate({"compute_s": "15 ms", "base_measurement_s": {"slam": 0.05}})
+    assert delay_settings(cfg) == DelaySettings(compute_s=0.015, base_measurement_s=BaseMeasurementDelays(slam=0.05))
+    with pytest.raises(ValueError, match="localisation"):
+        DelaySettings().latency("gps", 0.01)
+    with pytest.raises(ValidationError):
+        DelayConfig(compute_s=2.0)
