@@ -59,7 +59,7 @@ def _config(errors: str, mode: str, localisation: str = "external"):
     cfg = yaml.safe_load((ROOT / "configs/sim/default.yaml").read_text())
     if errors == "ideal":
         _merge(cfg, yaml.safe_load((ROOT / "configs/sim/ideal.yaml").read_text()))
-    cfg["localisation"]["kind"] = localisation
+    cfg.setdefault("localisation", {})["kind"] = localisation
     cfg["mpc"] = {"mode": mode}
     return SimulateConfig.model_validate(cfg)
 
@@ -101,7 +101,7 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     from armstone.sim.localisation import build_localisation
     from armstone.sim.mpc_adapter import mpc_controller_for_layer
     from armstone.sim.session import simulate_print_layer, write_layer_files
-    from armstone.stages.simulate import delay_settings
+    from armstone.stages.simulate import delay_settings, localisation_settings
 
     model = RobotModel.load(ROBOT_JSON)
     e = cfg.errors
@@ -112,7 +112,7 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
                         settings_from(ServoParams, cfg.servo), settings_from(BreakawayFriction, e.friction),
                         settings_from(WheelSlip, e.slip), settings_from(ArmSag, e.sag),
                         settings_from(JitterParams, e.jitter), rd, rj)
-    loc = build_localisation(cfg.localisation.kind, cfg.localisation.params(), rl)
+    loc = build_localisation(localisation_settings(cfg.localisation), rl)
     settings = cfg.mpc.to_settings()
     latency = delay_settings(cfg.delay).latency(cfg.localisation.kind, plant.dt)
     measured = cfg.delay.compute == "measured"

@@ -22,6 +22,7 @@ from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.bead import DepositedBead
 from armstone.sim.build import DriveParams, JitterParams, ServoParams
+from armstone.sim.localisation_settings import LocalisationSettings
 from armstone.sim.run_labels import run_meta
 from armstone.sim.session import LayerReference
 from armstone.sim.trace import SimTrace
@@ -38,8 +39,8 @@ class LayerRunSettings:
         Seed of the run; a layer's streams are ``(seed, layer)`` (:func:`armstone.sim.build.layer_streams`).
     drive, servo, friction, slip, sag, jitter
         The plant (:func:`armstone.sim.build.build_plant`).
-    localisation_kind : str
-        ``external``, ``odometry`` or ``slam``; ``localisation_params`` its parameters.
+    localisation : LocalisationSettings
+        The base pose source (``external``, ``odometry`` or ``slam``) and its settings.
     latency : LoopLatency
         The loop's delays in plant ticks; ``compute_measured``: the compute delay is each solve's wall time.
     mpc : MPCSettings
@@ -61,8 +62,7 @@ class LayerRunSettings:
     slip: WheelSlip
     sag: ArmSag
     jitter: JitterParams
-    localisation_kind: str
-    localisation_params: dict[str, Any]
+    localisation: LocalisationSettings
     latency: LoopLatency
     compute_measured: bool
     mpc: MPCSettings
@@ -107,12 +107,12 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
         live.begin_layer(ref.layer, start_ns, 1.0 / run.servo.rate_hz, ref.xyz_m, ref.base_xyyaw)
         shown = LivePlant(plant, live)
     try:
-        loc = build_localisation(run.localisation_kind, run.localisation_params, rng_loc)
+        loc = build_localisation(run.localisation, rng_loc)
         s = run.mpc
         controller = mpc_controller_for_layer(model, s, ref, s.region_frame, latency=run.latency,
                                               base_rate_hz=run.drive.rate_hz,
                                               compute_from_solve_time=run.compute_measured)
-        meta = run_meta(s.mode, run.localisation_kind, run.seed, s.region_frame, list(run.error_sources),
+        meta = run_meta(s.mode, run.localisation.kind, run.seed, s.region_frame, list(run.error_sources),
                         s.delay_compensation)
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=run.mpc_rate_hz,
                                     max_ee_error_m=run.max_ee_error_m, q_start=run.q_start, meta=meta,

@@ -22,6 +22,7 @@ from collections import deque
 import numpy as np
 
 from armstone.sim.base_drive import integrate_body_velocity
+from armstone.sim.localisation_settings import LocalisationSettings
 
 
 def _compose(a2b: np.ndarray, b2c: np.ndarray) -> np.ndarray:
@@ -142,12 +143,15 @@ class SlamLocalisation:
         return _compose(self.map2odom, odom2base)
 
 
-def build_localisation(kind: str, params: dict, rng: np.random.Generator):
-    """One of the three sources by name (``external``, ``odometry``, ``slam``) with its parameters."""
-    if kind == "external":
-        return ExternalTracking(rng=rng, **params)
-    if kind == "odometry":
-        return WheelOdometry(**params)
-    if kind == "slam":
-        return SlamLocalisation(rng=rng, **params)
-    raise ValueError(f"unknown localisation {kind!r}; use external, odometry or slam")
+def build_localisation(settings: LocalisationSettings, rng: np.random.Generator):
+    """The source ``settings.kind`` names (``external``, ``odometry``, ``slam``), with its settings."""
+    if settings.kind == "external":
+        e = settings.external
+        return ExternalTracking(e.noise_std_m, e.noise_std_rad, rng)
+    if settings.kind == "odometry":
+        return WheelOdometry()
+    if settings.kind == "slam":
+        sl = settings.slam
+        return SlamLocalisation(sl.rate_hz, sl.noise_std_m, sl.noise_std_rad, sl.map_error_std_m,
+                                sl.map_error_std_rad, sl.window_s, rng)
+    raise ValueError(f"unknown localisation {settings.kind!r}; use external, odometry or slam")

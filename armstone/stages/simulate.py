@@ -40,6 +40,7 @@ from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageD
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import DriveParams, JitterParams, ServoParams
+from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
 from armstone.stages.mpc_config import MPCConfig
@@ -80,37 +81,21 @@ class DriveConfig(StageConfig):
     half_width_m: Metres = Field(0.26, gt=0, description="wheel contact from the centre along base y, m (chosen here: inside the 0.62 m footprint)")
 
 
-class ExternalConfig(StageConfig):
-    """External tracking (OptiTrack, paper Sec. VI-A)."""
-
-    noise_std_m: Metres = Field(0.0002, ge=0, description="position noise std, m (chosen here: a sub-millimetre motion-capture system)")
-    noise_std_rad: Radians = Field(0.0005, ge=0, description="yaw noise std, rad (chosen here)")
-
-
-class SlamConfig(StageConfig):
-    """2-D LiDAR SLAM correcting odometry (paper Sec. III-C, VI-B)."""
-
-    rate_hz: Hertz = Field(2.0, gt=0, description="map2odom corrections a second (chosen here: slam_toolbox's default 0.5 s between scan matches)")
-    noise_std_m: Metres = Field(0.03, ge=0, description="position noise of each correction, m (paper Sec. VI-B: LiDAR error about 3 cm)")
-    noise_std_rad: Radians = Field(0.01, ge=0, description="yaw noise of each correction, rad (chosen here)")
-    map_error_std_m: Metres = Field(0.01, ge=0, description="std of a map error constant over a layer, m (chosen here: layers localised separately do not overlap, Fig. 10c)")
-    map_error_std_rad: Radians = Field(0.005, ge=0, description="its yaw part, rad (chosen here)")
-    window_s: Seconds = Field(5.0, ge=0, description="moving average over corrections, s (paper Sec. VI-B)")
+ExternalConfig = config_model(ExternalTrackingSettings, "ExternalConfig", __name__)
+SlamConfig = config_model(SlamSettings, "SlamConfig", __name__)
+#: What the controller is told (armstone.sim.localisation_settings documents each key, with its source).
+LocalisationConfig = config_model(
+    LocalisationSettings, "LocalisationConfig", __name__, exclude=("external", "slam"),
+    extra={"external": (ExternalConfig, Field(default_factory=ExternalConfig,
+                                              description=ExternalTrackingSettings.__doc__)),
+           "slam": (SlamConfig, Field(default_factory=SlamConfig, description=SlamSettings.__doc__))},
+)
 
 
-class LocalisationConfig(StageConfig):
-    """What the controller is told the base pose is; the evaluation sees the truth."""
-
-    kind: Literal["external", "odometry", "slam"] = Field("external", description="external tracking, wheel odometry, or SLAM (paper Sec. VI-A uses external)")
-    external: ExternalConfig = ExternalConfig()
-    slam: SlamConfig = SlamConfig()
-
-    def params(self) -> dict:
-        if self.kind == "external":
-            return self.external.model_dump()
-        if self.kind == "slam":
-            return self.slam.model_dump()
-        return {}
+def localisation_settings(cfg) -> LocalisationSettings:
+    """The domain's localisation from the ``localisation:`` block."""
+    return settings_from(LocalisationSettings, cfg, external=settings_from(ExternalTrackingSettings, cfg.external),
+                         slam=settings_from(SlamSettings, cfg.slam))
 
 
 BaseMeasurementDelayConfig = config_model(BaseMeasurementDelays, "BaseMeasurementDelayConfig", __name__)
@@ -231,7 +216,7 @@ def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSett
                           cfg.drive.half_width_m, lag),
         servo=servo, friction=settings_from(BreakawayFriction, e.friction), slip=settings_from(WheelSlip, e.slip),
         sag=settings_from(ArmSag, e.sag), jitter=settings_from(JitterParams, e.jitter),
-        localisation_kind=cfg.localisation.kind, localisation_params=cfg.localisation.params(),
+        localisation=localisation_settings(cfg.localisation),
         latency=delay_settings(cfg.delay).latency(cfg.localisation.kind, 1.0 / servo.rate_hz),
         compute_measured=cfg.delay.compute == "measured",
         mpc=cfg.mpc.to_settings(), mpc_rate_hz=cfg.mpc_rate_hz, max_ee_error_m=cfg.max_ee_error_m,

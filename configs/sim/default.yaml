@@ -28,8 +28,7 @@ drive:
 
 # servo: at its defaults (armstone/sim ServoParams): joint velocities at 100 Hz (Sec. III-C).
 
-localisation:
-  kind: external          # OptiTrack for the bowtie runs, Sec. VI-A
+# localisation: external tracking by default, OptiTrack for the bowtie runs (Sec. VI-A).
 
 # delay: at its defaults, each documented with its source in armstone/control/delay_settings.py
 # (`armstone stages simulate`): sensing to acting in 10 ms ticks (rounded up), the MPC predicting over

@@ -24,7 +24,9 @@ from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import JitterParams, ServoParams
 from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
+from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.stages.simulate import BaseMeasurementDelayConfig, DelayConfig, delay_settings
+from armstone.stages.simulate import ExternalConfig, LocalisationConfig, SlamConfig, localisation_settings
 from armstone.stages.simulate import FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
@@ -88,6 +90,9 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (RegionSettings, RegionsConfig, set()),
     (BaseMeasurementDelays, BaseMeasurementDelayConfig, set()),
     (DelaySettings, DelayConfig, {"base_measurement_s"}),
+    (ExternalTrackingSettings, ExternalConfig, set()),
+    (SlamSettings, SlamConfig, set()),
+    (LocalisationSettings, LocalisationConfig, {"external", "slam"}),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
@@ -132,3 +137,11 @@ def test_the_delays_count_in_ticks_in_the_domain() -> None:
         DelaySettings().latency("gps", 0.01)
     with pytest.raises(ValidationError):
         DelayConfig(compute_s=2.0)
+
+
+def test_the_localisation_block_builds_the_domain_settings_by_field_not_by_name() -> None:
+    cfg = LocalisationConfig.model_validate({"kind": "slam", "slam": {"window_s": "2 s"}, "external": {"noise_std_m": 0.0}})
+    assert localisation_settings(cfg) == LocalisationSettings(kind="slam", slam=SlamSettings(window_s=2.0),
+                                                              external=ExternalTrackingSettings(noise_std_m=0.0))
+    with pytest.raises(ValidationError):
+        LocalisationConfig(kind="gps")

@@ -1,6 +1,4 @@
-# External tracking (OptiTrack), Sec. VI-A. Place under `localisation:`:
+# External tracking (OptiTrack), Sec. VI-A, its noise at the defaults (sub-millimetre; sources in
+# armstone/sim/localisation_settings.py). Place under `localisation:`:
 #   {include: configs/sim/localisation/external.yaml, at: localisation}
 kind: external
-external:
-  noise_std_m: 0.0002
-  noise_std_rad: 0.0005

@@ -59,8 +59,10 @@ def repeated_defaults(model: type[BaseModel], data: dict, prefix: str = ""):
             yield f"{prefix}{key}"
 
 
-#: Files whose `mode` names the preset they are, on purpose: merged after another mode file they must win.
-_MODE_FILES = {"mpc/hybrid.yaml", "mpc/quadratic.yaml", "mpc/barrier.yaml"}
+#: Preset files name the choice they are on purpose, even where it is the default: merged after
+#: another preset of the same choice, they must win.
+_PRESET_KEYS = {"mpc/hybrid.yaml": {"mode"}, "mpc/quadratic.yaml": {"mode"}, "mpc/barrier.yaml": {"mode"},
+                "sim/localisation/external.yaml": {"kind"}, "sim/ideal.yaml": {"localisation.kind"}}
 
 
 def _config_files():
@@ -93,7 +95,7 @@ def test_config_files_never_repeat_a_default(rel, model):
     settings dataclass, is flagged."""
     data = yaml.safe_load((ROOT / "configs" / rel).read_text()) or {}
     model.model_validate(data)
-    repeated = [k for k in repeated_defaults(model, data) if not (rel in _MODE_FILES and k == "mode")]
+    repeated = [k for k in repeated_defaults(model, data) if k not in _PRESET_KEYS.get(rel, set())]
     assert not repeated, f"configs/{rel} repeats the defaults of {repeated}: remove them (their source is in `armstone stages`)"
 
 

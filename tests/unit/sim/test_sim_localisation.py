@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from armstone.sim.base_drive import integrate_body_velocity
 from armstone.sim.localisation import ExternalTracking, SlamLocalisation, WheelOdometry, build_localisation
+from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 
 
 def drive(n=3000, dt=0.01, seed=0):
@@ -77,5 +79,10 @@ def test_slam_map_error_is_drawn_per_seed():
 
 def test_build_by_name():
     rng = np.random.default_rng(0)
-    assert isinstance(build_localisation("odometry", {}, rng), WheelOdometry)
-    assert isinstance(build_localisation("external", {"noise_std_m": 0.0, "noise_std_rad": 0.0}, rng), ExternalTracking)
+    assert isinstance(build_localisation(LocalisationSettings(kind="odometry"), rng), WheelOdometry)
+    ext = build_localisation(LocalisationSettings(external=ExternalTrackingSettings(0.001, 0.002)), rng)
+    assert isinstance(ext, ExternalTracking) and ext.std.tolist() == [0.001, 0.001, 0.002]
+    slam = build_localisation(LocalisationSettings(kind="slam", slam=SlamSettings(rate_hz=4.0, window_s=2.0)), rng)
+    assert isinstance(slam, SlamLocalisation) and slam.period == 0.25 and slam.window == 8
+    with pytest.raises(ValueError, match="unknown localisation"):
+        LocalisationSettings(kind="gps")
