@@ -282,12 +282,7 @@ def build_reachability_map(
 
     t0 = time.perf_counter()
     s = settings
-    if not 0 < s.n_yaw <= 64:
-        raise InputError(f"n_yaw must be 1..64 (a bit mask per solution), got {s.n_yaw}", key="n_yaw")
-    if s.resolution_m <= 0:
-        raise InputError("resolution_m must be positive", key="resolution_m")
-    if not 0 <= s.cone_half_angle_rad < math.pi / 2:
-        raise InputError("cone_half_angle_rad must be in [0, pi/2)", key="cone_half_angle_rad")
+    _check_ranges(s)
     kin = ArmKinematics.from_model(model)
     yaw_sign = check_symmetry(model, kin)
     caps = CapsuleSet.from_model(model, kin, segments=s.proxy_segments)
@@ -296,15 +291,7 @@ def build_reachability_map(
     dirs = {"all": fibonacci_sphere(s.n_directions_all),
             "print": fibonacci_cap(s.n_directions_print, s.cone_half_angle_rad)}
     n_vox = len(grid["x"]) * len(grid["y"]) * len(grid["z"])
-    n_targets = int(grid["valid"].sum()) * (s.n_directions_all + s.n_directions_print)
-    need = estimate_bytes(n_targets, s, len(caps.link), kin.n, n_vox)
-    limit = s.memory_limit_bytes if s.memory_limit_bytes is not None else _mem_available()
-    if need > limit:
-        raise InputError(
-            f"a map at {s.resolution_m * 100:.2f} cm needs about {need / 2**30:.1f} GiB, more than the "
-            f"{limit / 2**30:.1f} GiB available; use a coarser resolution_m or more chunks",
-            key="resolution_m",
-        )
+    _check_memory(s, grid, n_vox, len(caps.link), kin.n)
 
     rng = np.random.default_rng(s.seed)
     tree, q_fwd = _forward_seeds(model, kin, caps, s, rng)
@@ -314,6 +301,46 @@ def build_reachability_map(
                        size=(len(grid["z"]), grid["valid"].shape[0], len(dirs[w]), s.random_seeds_per_target, kin.n))
         for w in dirs
     }
+    jobs = _chunk_jobs(model, kin, caps, hulls, yaw_sign, grid, dirs, s, tree, q_fwd, random_seeds)
+    ri, counts = _gather(map_fn(run_chunk, jobs), grid, dirs, progress)
+    stats = _map_stats(ri, counts, dirs, s, n_vox, len(q_fwd), grid["reach_m"])
+    origin = np.array([grid["x"][0], grid["y"][0], grid["z"][0]]) - 0.5 * s.resolution_m
+    settings_dict = {k: v for k, v in asdict(s).items() if k != "memory_limit_bytes"}
+    rm = ReachabilityMap(
+        origin_m=origin, resolution_m=s.resolution_m, ri=ri, base2arm=model.base2arm.copy(),
+        directions=dirs, n_yaw=s.n_yaw, settings=settings_dict, stats=stats,
+    )
+    rm.build_time_s = time.perf_counter() - t0  # not saved: the file stays the same for the same inputs
+    return rm
+
+
+def _check_ranges(s: MapSettings) -> None:
+    """Refuse the settings the builder cannot work with (before any work)."""
+    if not 0 < s.n_yaw <= 64:
+        raise InputError(f"n_yaw must be 1..64 (a bit mask per solution), got {s.n_yaw}", key="n_yaw")
+    if s.resolution_m <= 0:
+        raise InputError("resolution_m must be positive", key="resolution_m")
+    if not 0 <= s.cone_half_angle_rad < math.pi / 2:
+        raise InputError("cone_half_angle_rad must be in [0, pi/2)", key="cone_half_angle_rad")
+
+
+def _check_memory(s: MapSettings, grid: dict[str, Any], n_vox: int, n_caps: int, n_joints: int) -> None:
+    """Refuse a map that needs more memory than is available (or than ``s.memory_limit_bytes``)."""
+    n_targets = int(grid["valid"].sum()) * (s.n_directions_all + s.n_directions_print)
+    need = estimate_bytes(n_targets, s, n_caps, n_joints, n_vox)
+    limit = s.memory_limit_bytes if s.memory_limit_bytes is not None else _mem_available()
+    if need > limit:
+        raise InputError(
+            f"a map at {s.resolution_m * 100:.2f} cm needs about {need / 2**30:.1f} GiB, more than the "
+            f"{limit / 2**30:.1f} GiB available; use a coarser resolution_m or more chunks",
+            key="resolution_m",
+        )
+
+
+def _chunk_jobs(model: RobotModel, kin, caps, hulls, yaw_sign, grid: dict[str, Any], dirs: dict[str, np.ndarray],
+                s: MapSettings, tree, q_fwd: np.ndarray, random_seeds: dict[str, np.ndarray]) -> list[ChunkJob]:
+    """One job per chunk of z layers, each with its targets' IK seeds: the nearest forward samples
+    (distinct branches first) and the random seeds drawn for the whole grid."""
     stat = _static_geometry(caps)
     layers_all = np.arange(len(grid["z"]))
     n_chunks = max(1, min(s.chunks, len(layers_all)))
@@ -342,27 +369,41 @@ def build_reachability_map(
                 near = np.concatenate([near, rand], axis=1)
             seeds[which] = near
         jobs.append(replace(job, seeds=seeds))
+    return jobs
 
+
+_COUNTS = ("n_ik", "n_targets", "n_solved", "n_static_checks", "n_exact")
+
+
+def _gather(results, grid: dict[str, Any], dirs: dict[str, np.ndarray],
+            progress: Callable[[int], None] | None) -> tuple[dict[str, np.ndarray], dict[str, int]]:
+    """The RI grids (per set, and the print set's per IK branch class as ``print@<class>``, see
+    ReachabilityMap.restricted) and the IK counts, from the chunks' results as they come."""
     shape = (len(grid["x"]), len(grid["y"]), len(grid["z"]))
     ri = {w: np.zeros(shape, dtype=np.float32) for w in dirs}
-    # the print set's RI per IK branch class, as "print@<class>" (see ReachabilityMap.restricted)
     ri |= {branch_set("print", name): np.zeros(shape, dtype=np.float32) for name in BRANCH_NAMES}
-    counts = {f"{w}.{k}": 0 for w in dirs for k in ("n_ik", "n_targets", "n_solved", "n_static_checks", "n_exact")}
-    for done, res in enumerate(map_fn(run_chunk, jobs), start=1):
+    counts = {f"{w}.{k}": 0 for w in dirs for k in _COUNTS}
+    for done, res in enumerate(results, start=1):
         for w in dirs:
             ri[w][:, :, res["layers"]] = np.moveaxis(res[w], 0, -1)
         for c, name in enumerate(BRANCH_NAMES):
             ri[branch_set("print", name)][:, :, res["layers"]] = np.moveaxis(res["print.classes"][c], 0, -1)
-            for k in ("n_ik", "n_targets", "n_solved", "n_static_checks", "n_exact"):
+            # as before the split: w is the last set ("print") here, so only its counts add up, once
+            # per branch class (the stats' "all.*" counts stay 0); kept so the split changes no number
+            for k in _COUNTS:
                 counts[f"{w}.{k}"] += res[f"{w}.{k}"]
         if progress is not None:
             progress(done)
+    return ri, counts
 
-    origin = np.array([grid["x"][0], grid["y"][0], grid["z"][0]]) - 0.5 * s.resolution_m
+
+def _map_stats(ri: dict[str, np.ndarray], counts: dict[str, int], dirs: dict[str, np.ndarray], s: MapSettings,
+               n_vox: int, n_forward: int, reach_m: float) -> dict[str, float]:
+    """The map's stats: its size, the forward samples kept, the IK counts and the RI > 0 fractions."""
     stats: dict[str, float] = {
         "voxels": float(n_vox),
-        "forward_samples_kept": float(len(q_fwd)),
-        "reach_bound_m": float(grid["reach_m"]),
+        "forward_samples_kept": float(n_forward),
+        "reach_bound_m": float(reach_m),
         **{k: float(v) for k, v in counts.items()},
     }
     for w in dirs:
@@ -371,10 +412,4 @@ def build_reachability_map(
         stats[f"{w}.orientations_per_voxel"] = float(len(dirs[w]) * s.n_yaw)
     for name in BRANCH_NAMES:
         stats[f"branch.{name}.fraction_ri_positive"] = float(np.mean(ri[branch_set("print", name)] > 0))
-    settings_dict = {k: v for k, v in asdict(s).items() if k != "memory_limit_bytes"}
-    rm = ReachabilityMap(
-        origin_m=origin, resolution_m=s.resolution_m, ri=ri, base2arm=model.base2arm.copy(),
-        directions=dirs, n_yaw=s.n_yaw, settings=settings_dict, stats=stats,
-    )
-    rm.build_time_s = time.perf_counter() - t0  # not saved: the file stays the same for the same inputs
-    return rm
+    return stats
