@@ -186,6 +186,77 @@ def _limits(tree: UrdfTree, joints: list[str], arm: Mapping[str, Any]) -> tuple[
     return lo, hi, qd
 
 
+def _add_base(robot: ET.Element, base: Mapping[str, Any], base_link: str, size: np.ndarray,
+              body_x: tuple[float, float] | None) -> float:
+    """The base link: a box of ``size`` (its body spanning ``body_x`` along x, if given); its mass."""
+    base_el = ET.SubElement(robot, "link", name=base_link)
+    mass = float(base["mass_kg"])
+    if mass <= 0:
+        raise InputError("the base needs a positive mass (pybullet's floating root needs one)", key="base.mass_kg")
+    body = size.copy()
+    centre = [0.0, 0.0, 0.5 * size[2]]
+    if body_x is not None:
+        body[0] = body_x[1] - body_x[0]
+        centre[0] = 0.5 * (body_x[0] + body_x[1])
+    _add_inertial(base_el, mass, centre, _box_inertia(mass, body))
+    box = ET.Element("box", size=_fmt(body))
+    _add_shape(base_el, "visual", centre, box, "armstone_base")
+    _add_shape(base_el, "collision", centre, box, None)
+    return mass
+
+
+def _add_arm(robot: ET.Element, tree: UrdfTree, arm_base: str, base_link: str, joint_names: list[str],
+             limits: tuple[np.ndarray, np.ndarray, np.ndarray], mount: Mapping[str, Any], package_dirs: list[Path],
+             out_dir: Path, split_convex_parts: bool) -> None:
+    """The arm's links from ``arm_base`` on (meshes copied into ``out_dir``, collisions split into
+    convex parts), its fixed mount on the base and its joints with the configured limits."""
+    lo, hi, qd = limits
+    keep = tree.subtree_links(arm_base)
+    arm_links = [copy.deepcopy(tree.links[name]) for name in keep]
+    _copy_meshes(arm_links, tree, package_dirs, out_dir)
+    if split_convex_parts:
+        for link in arm_links:
+            _split_collisions(link, out_dir)
+        referenced = {m.get("filename") for link in arm_links for m in link.iter("mesh")}
+        for f in (out_dir / "meshes").rglob("*.obj"):
+            if str(f.relative_to(out_dir)) not in referenced:
+                f.unlink()
+    j = ET.SubElement(robot, "joint", name="base2arm", type="fixed")
+    ET.SubElement(j, "parent", link=base_link)
+    ET.SubElement(j, "child", link=arm_base)
+    ET.SubElement(j, "origin", xyz=_fmt(mount["xyz_m"]), rpy=_fmt(mount["rpy_rad"]))
+    robot.extend(arm_links)
+    for joint in tree.root.findall("joint"):
+        if joint.find("child").get("link") in keep[1:]:
+            jel = copy.deepcopy(joint)
+            if jel.get("name") in joint_names:
+                i = joint_names.index(jel.get("name"))
+                lim = jel.find("limit")
+                if lim is None:
+                    lim = ET.SubElement(jel, "limit", effort="0")
+                lim.set("lower", f"{lo[i]:.12g}")
+                lim.set("upper", f"{hi[i]:.12g}")
+                lim.set("velocity", f"{qd[i]:.12g}")
+            robot.append(jel)
+
+
+def _add_tool(robot: ET.Element, tool: Mapping[str, Any], flange: str, tool_link: str,
+              flange2nozzle: np.ndarray) -> None:
+    """The tool link, a cylinder from the flange to the tip along the nozzle frame's -z, fixed on the flange."""
+    L = float(np.linalg.norm(flange2nozzle[:3, 3]))
+    tool_el = ET.SubElement(robot, "link", name=tool_link)
+    r = float(tool["body_radius_m"])
+    _add_inertial(tool_el, float(tool["mass_kg"]), [0.0, 0.0, -0.5 * L],
+                  (float(tool["mass_kg"]) * (3 * r**2 + L**2) / 12,) * 2 + (float(tool["mass_kg"]) * r**2 / 2,))
+    cyl = ET.Element("cylinder", radius=f"{r:.12g}", length=f"{L:.12g}")
+    _add_shape(tool_el, "visual", [0.0, 0.0, -0.5 * L], cyl, "armstone_tool")
+    _add_shape(tool_el, "collision", [0.0, 0.0, -0.5 * L], cyl, None)
+    j = ET.SubElement(robot, "joint", name="flange2nozzle", type="fixed")
+    ET.SubElement(j, "parent", link=flange)
+    ET.SubElement(j, "child", link=tool_link)
+    ET.SubElement(j, "origin", xyz=_fmt(tool["xyz_m"]), rpy=_fmt(tool["rpy_rad"]))
+
+
 def assemble_robot(spec: Mapping[str, Any], out_dir: str | Path, *, config_dir: Path | None = None) -> RobotModel:
     """Build ``robot.urdf``, ``meshes/``, ``collisions.json`` and ``robot.json`` in ``out_dir``.
 
@@ -260,61 +331,10 @@ def assemble_robot(spec: Mapping[str, Any], out_dir: str | Path, *, config_dir: 
         robot.append(copy.deepcopy(mat))
     ET.SubElement(robot, "material", name="armstone_base").append(ET.Element("color", rgba="0.3 0.3 0.32 1"))
     ET.SubElement(robot, "material", name="armstone_tool").append(ET.Element("color", rgba="0.85 0.55 0.1 1"))
-    base_el = ET.SubElement(robot, "link", name=base_link)
-    mass = float(base["mass_kg"])
-    if mass <= 0:
-        raise InputError("the base needs a positive mass (pybullet's floating root needs one)", key="base.mass_kg")
-    body = size.copy()
-    centre = [0.0, 0.0, 0.5 * size[2]]
-    if body_x is not None:
-        body[0] = body_x[1] - body_x[0]
-        centre[0] = 0.5 * (body_x[0] + body_x[1])
-    _add_inertial(base_el, mass, centre, _box_inertia(mass, body))
-    box = ET.Element("box", size=_fmt(body))
-    _add_shape(base_el, "visual", centre, box, "armstone_base")
-    _add_shape(base_el, "collision", centre, box, None)
-
-    keep = tree.subtree_links(arm_base)
-    arm_links = [copy.deepcopy(tree.links[name]) for name in keep]
-    _copy_meshes(arm_links, tree, package_dirs, out_dir)
-    if coll.get("split_convex_parts", True):
-        for link in arm_links:
-            _split_collisions(link, out_dir)
-        referenced = {m.get("filename") for link in arm_links for m in link.iter("mesh")}
-        for f in (out_dir / "meshes").rglob("*.obj"):
-            if str(f.relative_to(out_dir)) not in referenced:
-                f.unlink()
-    j = ET.SubElement(robot, "joint", name="base2arm", type="fixed")
-    ET.SubElement(j, "parent", link=base_link)
-    ET.SubElement(j, "child", link=arm_base)
-    ET.SubElement(j, "origin", xyz=_fmt(mount["xyz_m"]), rpy=_fmt(mount["rpy_rad"]))
-    robot.extend(arm_links)
-    for joint in tree.root.findall("joint"):
-        if joint.find("child").get("link") in keep[1:]:
-            jel = copy.deepcopy(joint)
-            if jel.get("name") in joint_names:
-                i = joint_names.index(jel.get("name"))
-                lim = jel.find("limit")
-                if lim is None:
-                    lim = ET.SubElement(jel, "limit", effort="0")
-                lim.set("lower", f"{lo[i]:.12g}")
-                lim.set("upper", f"{hi[i]:.12g}")
-                lim.set("velocity", f"{qd[i]:.12g}")
-            robot.append(jel)
-
-    L = float(np.linalg.norm(flange2nozzle[:3, 3]))
-    tool_el = ET.SubElement(robot, "link", name=tool_link)
-    r = float(tool["body_radius_m"])
-    # The tool body: a cylinder from the flange to the tip along the nozzle frame's -z.
-    _add_inertial(tool_el, float(tool["mass_kg"]), [0.0, 0.0, -0.5 * L],
-                  (float(tool["mass_kg"]) * (3 * r**2 + L**2) / 12,) * 2 + (float(tool["mass_kg"]) * r**2 / 2,))
-    cyl = ET.Element("cylinder", radius=f"{r:.12g}", length=f"{L:.12g}")
-    _add_shape(tool_el, "visual", [0.0, 0.0, -0.5 * L], cyl, "armstone_tool")
-    _add_shape(tool_el, "collision", [0.0, 0.0, -0.5 * L], cyl, None)
-    j = ET.SubElement(robot, "joint", name="flange2nozzle", type="fixed")
-    ET.SubElement(j, "parent", link=flange)
-    ET.SubElement(j, "child", link=tool_link)
-    ET.SubElement(j, "origin", xyz=_fmt(tool["xyz_m"]), rpy=_fmt(tool["rpy_rad"]))
+    mass = _add_base(robot, base, base_link, size, body_x)
+    _add_arm(robot, tree, arm_base, base_link, joint_names, (lo, hi, qd), mount, package_dirs, out_dir,
+             bool(coll.get("split_convex_parts", True)))
+    _add_tool(robot, tool, flange, tool_link, flange2nozzle)
 
     ET.indent(robot)
     urdf_path = out_dir / "robot.urdf"
