@@ -60,7 +60,10 @@ def load_inputs(
     except ValueError as exc:
         raise InputError(str(exc), file=rm_path) from exc
     volume = PrintedVolume.load(volume_path)
-    footprint = build_footprint(volume, model.base_size_m, spec)
+    try:
+        footprint = build_footprint(volume, model.base_size_m, spec)
+    except ValueError as exc:  # a print taller than the base clears under the perimeter check
+        raise InputError(f"{exc} (tcpp validity.footprint_check, validity.base_clearance_m)", file=volume_path) from exc
     return PlanInputs(task, model, reach, footprint, spec)
 
 

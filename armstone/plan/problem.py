@@ -21,6 +21,7 @@ from armstone.plan.validity import FootprintLookup, MotionChecker, ReachLookup, 
 if TYPE_CHECKING:
     from armstone.task import Layer, PrintedVolume, PrintTask
     from armstone.task.footprint import FootprintMap
+    from armstone.task.footprint_perimeter import PerimeterFootprint
 
 _SPEC_FORMAT = "armstone.plan.ValiditySpec/1"
 
@@ -46,6 +47,15 @@ class ValiditySpec(FolderFile):
     footprint_probe_m, footprint_probe_rad : float
         Collision-only probes around each state: the footprint shifted this far ahead, behind,
         left and right, and turned by +- this yaw, must be free too (0: no probes).
+    footprint_check : str
+        ``"rectangle"``: the whole base box (grown by the margin) must be off earlier material
+        (:class:`~armstone.task.footprint.FootprintMap`); ``"perimeter"``: only points on its outline,
+        at most ``footprint_spacing_m`` apart (:class:`~armstone.task.footprint_perimeter.PerimeterFootprint`),
+        which lets the base straddle beads lower than ``base_clearance_m``.
+    footprint_spacing_m : float
+        Largest spacing of the perimeter points (``"perimeter"`` only).
+    base_clearance_m : float
+        Height of the base's belly above the floor; ``"perimeter"`` refuses a taller print.
     branch : str
         IK branch class whose RI counts (:mod:`armstone.robot.branches`): a class name, ``"home"``
         (the class of the robot's ``q_home``) or ``"any"`` (every class, the map's plain RI).
@@ -67,6 +77,9 @@ class ValiditySpec(FolderFile):
     branch: str = "home"
     footprint_probe_m: float = 0.0
     footprint_probe_rad: float = 0.0
+    footprint_check: str = "rectangle"
+    footprint_spacing_m: float = 0.03
+    base_clearance_m: float = 0.1005
 
     def probes(self) -> np.ndarray:
         """The probe offsets ``(dx, dy, dyaw)`` in the base frame, (k, 3); (0, 3) when off."""
@@ -91,10 +104,26 @@ class ValiditySpec(FolderFile):
         return cls(**body)
 
 
-def build_footprint(volume: PrintedVolume, base_size_m: np.ndarray, spec: ValiditySpec) -> FootprintMap:
-    """The footprint map of the robot's base box (grown by the margin) over the whole print."""
+def build_footprint(
+    volume: PrintedVolume, base_size_m: np.ndarray, spec: ValiditySpec
+) -> FootprintMap | PerimeterFootprint:
+    """The footprint lookup of the robot's base box (grown by the margin) over the whole print:
+    the whole rectangle or its perimeter points, as ``spec.footprint_check`` says.
+
+    Raises
+    ------
+    ValueError
+        For ``"perimeter"`` when the print is taller than ``spec.base_clearance_m``, or an unknown check.
+    """
     length = float(base_size_m[0]) + 2.0 * spec.footprint_margin_m
     width = float(base_size_m[1]) + 2.0 * spec.footprint_margin_m
+    if spec.footprint_check == "perimeter":
+        from armstone.task.footprint_perimeter import PerimeterFootprint
+
+        return PerimeterFootprint.build(volume, length, width, spec.footprint_spacing_m, spec.base_clearance_m,
+                                        spec.footprint_resolution_m)
+    if spec.footprint_check != "rectangle":
+        raise ValueError(f"unknown footprint_check {spec.footprint_check!r}: use 'rectangle' or 'perimeter'")
     from armstone.task.footprint import FootprintMap
 
     return FootprintMap.build(volume, length, width, spec.footprint_resolution_m, margin_m=1.0,

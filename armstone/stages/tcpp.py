@@ -17,6 +17,8 @@ reason (reach, collision, or the time limit) and the path of a PNG of the spot.
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, field_validator
 
 from armstone.pipeline.settings_model import config_model, settings_from
@@ -41,6 +43,9 @@ class ValidityConfig(StageConfig):
     track_step_m: Metres = Field(0.0025, gt=0, description="spacing of the p(s) lookup table, m (chosen here: the task's 2.5 mm sampling, paper Sec. VI)")
     reach_extent_m: Metres = Field(1.5, gt=0, description="half-width of the square around the base searched for reachable print points, m (chosen here: beyond the xArm6's 0.7 m reach from a mount at the base's front)")
     reach_step_m: Metres = Field(0.01, gt=0, description="grid step of that search, m (chosen here)")
+    footprint_check: Literal["rectangle", "perimeter"] = Field("rectangle", description="how the base is checked against earlier material: 'rectangle', the whole base box grown by the margin (chosen here: the base's belly is not assumed to clear anything); 'perimeter', only points on that box's outline, so the base may straddle beads it clears (the authors' planner: TCPPBasic +RRT/AsRobot.m rcp, points on the box outline, checked by +RRT/Scene.m isInCollision)")
+    footprint_spacing_m: Metres = Field(0.03, gt=0, description="'perimeter' only: largest spacing of the outline points, m (the authors' planner: res = 0.03, TCPPBasic +RRT/AsRobot.m)")
+    base_clearance_m: Metres = Field(0.1005, gt=0, description="'perimeter' only: height of the base's belly above the floor; a print taller than this is refused, m (the authors' description: ground_clearance = 0.012 + 0.025/2 + 0.152/2, JuliusSustarevas/ArmStone as_description/urdf/base/chasis.params.xacro, the bottom of the chassis box)")
     branch: str = Field("home", description="IK branch class the robot prints in, whose RI counts: a class of armstone.robot.branches (front-up, front-down, back-up, back-down: shoulder and elbow), 'home' (the class of the robot's q_home, elbow up and facing the print for the default robot) or 'any' (a voxel counts if any branch reaches it). Chosen here: 'home', because the MPC cannot switch branch within a layer, so an RI reached only by another branch is unusable; the authors' planner has no branch information (TCPPBasic)")
 
     @field_validator("branch")
@@ -95,6 +100,8 @@ def validity_spec(cfg: ValidityConfig):
         track_step_m=cfg.track_step_m, anchor_smoothing_m=cfg.anchor_smoothing_m,
         reach_extent_m=cfg.reach_extent_m, reach_step_m=cfg.reach_step_m, branch=cfg.branch,
         footprint_probe_m=cfg.footprint_probe_m, footprint_probe_rad=cfg.footprint_probe_rad,
+        footprint_check=cfg.footprint_check, footprint_spacing_m=cfg.footprint_spacing_m,
+        base_clearance_m=cfg.base_clearance_m,
     )
 
 

@@ -8,6 +8,11 @@ validity:                     # isValid(b) = reach to p(s) and a footprint off e
   footprint_margin_m: 0.02    # per side, on top of the 0.8 m x 0.62 m base box (Sec. III-A)
   footprint_probe_m: 0.0      # no collision-only probes (the authors: 0.03; see configs/tcpp/paper.yaml)
   footprint_probe_rad: 0.0
+  # the whole base box must be off earlier material (chosen here: the belly is not assumed to
+  # clear anything; the authors check only its outline, see configs/tcpp/paper.yaml)
+  footprint_check: rectangle
+  footprint_spacing_m: 0.03   # 'perimeter' only: the authors' res (TCPPBasic +RRT/AsRobot.m)
+  base_clearance_m: 0.1005    # 'perimeter' only: ArmStone as_description chasis.params.xacro ground_clearance
   footprint_resolution_m: 0.01
   footprint_yaw_bins: 90
   motion_resolution_m: 0.02   # dense motion checks: base position and s ...

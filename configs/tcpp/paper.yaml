@@ -11,6 +11,15 @@ validity:                     # isValid(b) = reach to p(s) and a footprint off e
   # 3 cm ahead, behind, left and right and turned by +-0.03 rad must be collision-free too
   footprint_probe_m: 0.03
   footprint_probe_rad: 0.03
+  # TCPPBasic +RRT/AsRobot.m rcp: only points on the outline of that box, res = 0.03 m apart,
+  # are looked up (+RRT/Scene.m isInCollision), so the base may straddle printed lines
+  footprint_check: perimeter
+  footprint_spacing_m: 0.03
+  # ...which is physical only while the chassis' bottom clears the print: the authors'
+  # description puts it at ground_clearance = 0.012 + 0.025/2 + 0.152/2 = 0.1005 m
+  # (JuliusSustarevas/ArmStone as_description/urdf/base/chasis.params.xacro); a taller print is
+  # refused. The wheels, inside the outline near its corners, are not checked (nor by the authors).
+  base_clearance_m: 0.1005
   footprint_resolution_m: 0.01
   footprint_yaw_bins: 90
   motion_resolution_m: 0.02   # dense motion checks: base position and s ...
