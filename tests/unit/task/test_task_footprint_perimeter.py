@@ -94,3 +94,14 @@ def test_the_spec_chooses_the_check() -> None:
         build_footprint(vol, size, ValiditySpec(footprint_check="disc"))
     with pytest.raises(ValueError, match="clearance"):
         build_footprint(line_volume(layers=20), size, ValiditySpec(footprint_check="perimeter", base_clearance_m=0.1))
+
+
+def test_the_stage_config_carries_the_check_into_validity_json(tmp_path) -> None:
+    from armstone.stages.tcpp import ValidityConfig, validity_spec
+
+    spec = validity_spec(ValidityConfig(footprint_check="perimeter", footprint_spacing_m=0.02, base_clearance_m=0.05))
+    spec.save(tmp_path / "validity.json")
+    back = ValiditySpec.load(tmp_path / "validity.json")
+    assert (back.footprint_check, back.footprint_spacing_m, back.base_clearance_m) == ("perimeter", 0.02, 0.05)
+    with pytest.raises(ValueError):
+        ValidityConfig(footprint_check="disc")
