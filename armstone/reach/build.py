@@ -386,12 +386,10 @@ def _gather(results, grid: dict[str, Any], dirs: dict[str, np.ndarray],
     for done, res in enumerate(results, start=1):
         for w in dirs:
             ri[w][:, :, res["layers"]] = np.moveaxis(res[w], 0, -1)
-        for c, name in enumerate(BRANCH_NAMES):
-            ri[branch_set("print", name)][:, :, res["layers"]] = np.moveaxis(res["print.classes"][c], 0, -1)
-            # as before the split: w is the last set ("print") here, so only its counts add up, once
-            # per branch class (the stats' "all.*" counts stay 0); kept so the split changes no number
             for k in _COUNTS:
                 counts[f"{w}.{k}"] += res[f"{w}.{k}"]
+        for c, name in enumerate(BRANCH_NAMES):
+            ri[branch_set("print", name)][:, :, res["layers"]] = np.moveaxis(res["print.classes"][c], 0, -1)
         if progress is not None:
             progress(done)
     return ri, counts

@@ -99,7 +99,7 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
 
 
 STAGE = StageDef(
-    name="irm", version="5",  # 3: heat maps share their y axis (issue 19); 4-5: RI grids per IK branch class (issue 13)
+    name="irm", version="6",  # 3: heat maps share their y axis (issue 19); 4-5: RI grids per IK branch class (issue 13); 6: the IK counts in the stats count each set once (they summed the print set once per branch class, and all.* stayed 0)
     config=IrmConfig, run=run,
     inputs={"robot": InputSpec("robot", doc="the assembled robot (robot.json)")}, doc=__doc__,
 )

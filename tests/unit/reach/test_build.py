@@ -128,6 +128,9 @@ def test_same_settings_same_map_whatever_the_chunking(model, small_map):
     other = build_reachability_map(model, MapSettings(**{**SMALL, "chunks": 5}))
     for which in ("all", "print"):
         assert np.array_equal(other.ri[which], small_map.ri[which])
+        # the IK counts add up over the chunks, once per set
+        assert other.stats[f"{which}.n_ik"] == small_map.stats[f"{which}.n_ik"] > 0
+        assert 0 < small_map.stats[f"{which}.n_solved"] <= small_map.stats[f"{which}.n_targets"]
 
 
 def test_exact_contacts_only_add_reach_the_proxies_denied(model, small_map):
