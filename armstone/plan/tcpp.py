@@ -56,7 +56,6 @@ def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSett
         ``s`` and the reason.
     """
     import ompl.base as ob
-    import ompl.geometric as og
     import ompl.util as ou
 
     from armstone.plan import space as sp
@@ -78,33 +77,8 @@ def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSett
     ou.setLogLevel(ou.LOG_WARN)
     try:
         sp.seed_ompl(ompl_seed)
-        space = sp.chart_space(bounds, settings.weight_s, settings.weight_offset, settings.weight_yaw)
-        si = ob.SpaceInformation(space)
-        si.setStateValidityChecker(lambda st: validity.is_valid(*track.world_from_chart_scalar(*sp.read_chart(st)),
-                                                                   st[0][0]))
-        checker.checked_states = 0
-        mv = sp.TcppMotionValidator(si, track, checker)
-        si.setMotionValidator(mv)
-        si.setup()
-        pdef = ob.ProblemDefinition(si)
-        for chart in starts:
-            st = si.allocState()
-            sp.write_chart(st, chart)
-            pdef.addStartState(st)
-        goal = sp.EndOfLayerGoal(si, bounds.s_hi, settings.weight_s, goals, rng)
-        pdef.setGoal(goal)
-        if settings.objective == "tcpp":
-            objective = sp.TcppObjective(si, track, settings.distance_weights)
-        else:
-            objective = ob.PathLengthOptimizationObjective(si)
-        objective.setCostThreshold(ob.Cost(math.inf))  # phase 1: stop at the first solution
-        pdef.setOptimizationObjective(objective)
-        planner = og.RRTstar(si)
-        planner.setRange(settings.range)
-        planner.setGoalBias(settings.goal_bias)
-        planner.setRewireFactor(settings.rewire_factor)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
+        # goal and validator are Python objects OMPL holds: the names keep them alive while it plans
+        si, pdef, goal, objective, planner, mv = _rrt_star(problem, checker, settings, starts, goals, rng)
 
         remaining = settings.time_limit_s - (time.perf_counter() - t_begin)
         t0 = time.perf_counter()
@@ -150,6 +124,45 @@ def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSett
     stats["path_length"] = path_length(nodes, settings.distance_weights)
     stats["nodes"] = float(len(nodes))
     return BasePath(layer=layer, nodes=nodes, stats=stats, timings=timings)
+
+
+def _rrt_star(problem: LayerProblem, checker: MotionChecker, settings: TcppSettings, starts, goals, rng):
+    """OMPL's RRT* over the layer's chart space, with isValid, the dense motion check, the start
+    states, the end-of-layer goal and the objective; set up, not yet solved (OMPL seeded by the caller)."""
+    import ompl.base as ob
+    import ompl.geometric as og
+
+    from armstone.plan import space as sp
+
+    track, bounds, validity = problem.track, problem.bounds, problem.validity
+    space = sp.chart_space(bounds, settings.weight_s, settings.weight_offset, settings.weight_yaw)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda st: validity.is_valid(*track.world_from_chart_scalar(*sp.read_chart(st)),
+                                                               st[0][0]))
+    checker.checked_states = 0
+    mv = sp.TcppMotionValidator(si, track, checker)
+    si.setMotionValidator(mv)
+    si.setup()
+    pdef = ob.ProblemDefinition(si)
+    for chart in starts:
+        st = si.allocState()
+        sp.write_chart(st, chart)
+        pdef.addStartState(st)
+    goal = sp.EndOfLayerGoal(si, bounds.s_hi, settings.weight_s, goals, rng)
+    pdef.setGoal(goal)
+    if settings.objective == "tcpp":
+        objective = sp.TcppObjective(si, track, settings.distance_weights)
+    else:
+        objective = ob.PathLengthOptimizationObjective(si)
+    objective.setCostThreshold(ob.Cost(math.inf))  # phase 1: stop at the first solution
+    pdef.setOptimizationObjective(objective)
+    planner = og.RRTstar(si)
+    planner.setRange(settings.range)
+    planner.setGoalBias(settings.goal_bias)
+    planner.setRewireFactor(settings.rewire_factor)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    return si, pdef, goal, objective, planner, mv
 
 
 def _grow(planner, si, target: int, time_left_s: float) -> bool:
