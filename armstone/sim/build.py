@@ -21,6 +21,30 @@ from armstone.sim.pybullet_robot import PybulletRobot
 
 
 @dataclass(frozen=True)
+class DriveLayout:
+    """The base's holonomic controller and wheels."""
+
+    rate_hz: float = setting(50.0, unit="Hz", gt=0, doc="holonomic controller rate, Hz (paper Sec. III-C)")
+    wheel_radius_m: float = setting(0.076, unit="m", gt=0, doc="mecanum wheel radius, m (chosen here: 152 mm wheels)")
+    half_length_m: float = setting(0.3, unit="m", gt=0, doc="wheel contact from the centre along base x, m (chosen here: inside the 0.8 m footprint)")
+    half_width_m: float = setting(0.26, unit="m", gt=0, doc="wheel contact from the centre along base y, m (chosen here: inside the 0.62 m footprint)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class DriveLag:
+    """The wheels' speed response (the drive's speed loop), unmodelled by the MPC."""
+
+    enabled: bool = setting(True, doc="simulate it")
+    response_time_s: float = setting(0.05, unit="s", ge=0, doc="first-order time constant of each wheel's speed, s (chosen here: a VESC speed loop on a 91:1 geared EC45, paper Sec. III-A)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
 class DriveParams:
     """The base's drive: controller rate, wheel layout and speed response."""
 

@@ -39,7 +39,7 @@ from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-from armstone.sim.build import DriveParams, JitterParams, ServoParams
+from armstone.sim.build import DriveLag, DriveLayout, DriveParams, JitterParams, ServoParams
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
@@ -53,13 +53,7 @@ SlipConfig = config_model(WheelSlip, "SlipConfig", __name__, doc=WheelSlip.__doc
 SagConfig = config_model(ArmSag, "SagConfig", __name__, doc=ArmSag.__doc__.split("\n\n")[0])
 JitterConfig = config_model(JitterParams, "JitterConfig", __name__, doc=JitterParams.__doc__.split("\n\n")[0])
 ServoConfig = config_model(ServoParams, "ServoConfig", __name__)
-
-
-class DriveLagConfig(StageConfig):
-    """The wheels' speed response (the drive's speed loop), unmodelled by the MPC."""
-
-    enabled: bool = Field(True, description="simulate it")
-    response_time_s: Seconds = Field(0.05, ge=0, description="first-order time constant of each wheel's speed, s (chosen here: a VESC speed loop on a 91:1 geared EC45, paper Sec. III-A)")
+DriveLagConfig = config_model(DriveLag, "DriveLagConfig", __name__, doc=DriveLag.__doc__)
 
 
 class ErrorsConfig(StageConfig):
@@ -72,15 +66,7 @@ class ErrorsConfig(StageConfig):
     jitter: JitterConfig = JitterConfig()
 
 
-class DriveConfig(StageConfig):
-    """The base's holonomic controller and wheels."""
-
-    rate_hz: Hertz = Field(50.0, gt=0, description="holonomic controller rate, Hz (paper Sec. III-C)")
-    wheel_radius_m: Metres = Field(0.076, gt=0, description="mecanum wheel radius, m (chosen here: 152 mm wheels)")
-    half_length_m: Metres = Field(0.3, gt=0, description="wheel contact from the centre along base x, m (chosen here: inside the 0.8 m footprint)")
-    half_width_m: Metres = Field(0.26, gt=0, description="wheel contact from the centre along base y, m (chosen here: inside the 0.62 m footprint)")
-
-
+DriveConfig = config_model(DriveLayout, "DriveConfig", __name__, doc=DriveLayout.__doc__)
 ExternalConfig = config_model(ExternalTrackingSettings, "ExternalConfig", __name__)
 SlamConfig = config_model(SlamSettings, "SlamConfig", __name__)
 #: What the controller is told (armstone.sim.localisation_settings documents each key, with its source).

@@ -11,20 +11,14 @@ start_ik_seeds: 192       # chosen here: as the irm agreement check (48 missed a
 start_ik_restarts: 16
 contact_rate_hz: 10
 
-# errors: friction, slip, sag and jitter are on at their defaults, each documented with its source
-# in armstone/sim (BreakawayFriction, WheelSlip, ArmSag, JitterParams; `armstone stages simulate`):
-# breakaway friction at low base speed (Sec. II-C), odometry drift (Sec. VI-B), the EE about 4 mm
-# lower at full stretch and tilted with it (Sec. V), the xArm's low-speed jitter (Sec. V).
-errors:
-  drive_lag:              # the wheels' speed loop
-    enabled: true
-    response_time_s: 0.05
+# errors: friction, slip, drive lag, sag and jitter are on at their defaults, each documented with
+# its source in armstone/sim (BreakawayFriction, WheelSlip, DriveLag, ArmSag, JitterParams;
+# `armstone stages simulate`): breakaway friction at low base speed (Sec. II-C), odometry drift
+# (Sec. VI-B), the wheels' speed loop (50 ms), the EE about 4 mm lower at full stretch and tilted
+# with it (Sec. V), the xArm's low-speed jitter (Sec. V).
 
-drive:
-  rate_hz: 50             # holonomic controller, Sec. III-C
-  wheel_radius_m: 0.076
-  half_length_m: 0.3
-  half_width_m: 0.26
+# drive: at its defaults (armstone/sim DriveLayout): the holonomic controller at 50 Hz (Sec. III-C),
+# 152 mm mecanum wheels inside the footprint.
 
 # servo: at its defaults (armstone/sim ServoParams): joint velocities at 100 Hz (Sec. III-C).
 

@@ -292,7 +292,7 @@ def test_ideal_config_leaves_only_the_controller_error(tmp_path, store):
     cfg = yaml.safe_load((ROOT / "configs/sim/default.yaml").read_text())
     ideal = yaml.safe_load((ROOT / "configs/sim/ideal.yaml").read_text())
     for k, v in ideal["errors"].items():
-        cfg["errors"].setdefault(k, {}).update(v)  # default.yaml leaves the blocks at their defaults out
+        cfg.setdefault("errors", {}).setdefault(k, {}).update(v)  # default.yaml leaves the blocks at their defaults out
     cfg["localisation"] = ideal["localisation"]
     cfg["delay"] = ideal["delay"]
     cfg.update(layers=[0], mpc=_mpc("hybrid"), log={**cfg["log"], "mcap": False, "csv": False})
