@@ -131,7 +131,7 @@ def choose_store_mode(store: Store, label: Callable[[str], str]) -> tuple[str, s
                                 f"({type(exc).__name__}); give --store-mode ship or shared") from exc
     finally:
         shutil.rmtree(probe, ignore_errors=True)
-    blind = [label(n) for n, ok in seen if not ok]
+    blind = sorted(label(n) for n, ok in seen if not ok)  # in one order: Ray lists its nodes in any
     if blind:
         return "ship", f"{', '.join(blind)} cannot see {store.root}"
     return "shared", f"all {len(seen)} node(s) see {store.root}"

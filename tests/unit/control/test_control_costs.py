@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import settings_for
+from control_helpers import settings_for
 from control_synthetic import synthetic_reference
 
 from armstone.control.costs import WholeBodyCost

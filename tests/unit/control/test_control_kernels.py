@@ -66,7 +66,7 @@ def test_an_mpc_update_agrees_with_the_numpy_one(robot, kin, limits):
 
     from armstone.control.mpc import WholeBodyMPC
     from armstone.control.reference import MPCReference
-    from conftest import settings_for
+    from control_helpers import settings_for
 
     t = np.linspace(0.0, 4.0, 81)
     xyz = np.column_stack([0.9 + 0.02 * np.sin(t), 0.03 * t, np.full(len(t), 0.02)])
@@ -98,7 +98,7 @@ def test_cost_model_agrees_with_numpy(kin, limits, mode, form, frame, seed):
     from armstone.control.costs import WholeBodyCost
     from armstone.control.reference import ReferenceSample
     from armstone.robot.rotations import matrix_from_quat_wxyz
-    from conftest import settings_for
+    from control_helpers import settings_for
 
     rng = np.random.default_rng(seed)
     x0, U, dts = _random_plan(rng, N=15)

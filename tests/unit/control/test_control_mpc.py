@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import settings_for, start_state
+from control_helpers import settings_for, start_state
 from control_loop import run_kinematic_loop
 from control_synthetic import synthetic_reference
 
