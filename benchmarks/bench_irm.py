@@ -38,7 +38,8 @@ def main() -> None:
     args = ap.parse_args()
 
     from armstone.reach.agreement import ik_agreement
-    from armstone.reach.build import MapSettings, build_reachability_map
+    from armstone.reach.build import build_reachability_map
+    from armstone.reach.map_settings import MapSettings
     from armstone.robot.model import RobotModel
     from armstone.stages.irm import AgreementConfig
 

@@ -96,7 +96,8 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     from armstone.robot.model import RobotModel
     from armstone.sim.arm_errors import ArmSag
     from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-    from armstone.sim.build import DriveParams, JitterParams, ServoParams, build_plant, layer_streams
+    from armstone.sim.build import build_plant, layer_streams
+    from armstone.sim.plant_settings import DriveParams, JitterParams, ServoParams
     from armstone.sim.layer_log import LogRates
     from armstone.sim.localisation import build_localisation
     from armstone.sim.mpc_adapter import mpc_controller_for_layer

@@ -42,7 +42,7 @@ def _reach_map(path: str | None):
 
 
 def _settings():
-    from armstone.plan.smoothing import SmoothSettings
+    from armstone.plan.smooth_settings import SmoothSettings
     from armstone.plan.tcpp import TcppSettings
     from armstone.stages.regions import RegionsConfig
     from armstone.stages.smooth import SmoothConfig

@@ -55,10 +55,9 @@ it is measured on are test helpers: ``tests/unit/control/control_loop.py`` and
 ``control_synthetic.py`` (``benchmarks/bench_mpc.py`` uses them too).
 """
 
+from typing import Any
+
 from armstone.control.errors import ControlDiverged
-from armstone.control.mpc import WholeBodyMPC
-from armstone.control.policy import Policy, SolveStats
-from armstone.control.reference import MPCReference, ReferenceSample
 from armstone.control.settings import MPCSettings, RobotLimits
 
 __all__ = [
@@ -71,3 +70,20 @@ __all__ = [
     "SolveStats",
     "WholeBodyMPC",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """The MPC's classes load on first use: the ``mpc:`` config block needs only the settings."""
+    if name == "WholeBodyMPC":
+        from armstone.control.mpc import WholeBodyMPC
+
+        return WholeBodyMPC
+    if name in ("Policy", "SolveStats"):
+        from armstone.control import policy
+
+        return getattr(policy, name)
+    if name in ("MPCReference", "ReferenceSample"):
+        from armstone.control import reference
+
+        return getattr(reference, name)
+    raise AttributeError(f"module 'armstone.control' has no attribute {name!r}")

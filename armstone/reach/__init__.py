@@ -10,16 +10,23 @@ from __future__ import annotations
 
 from typing import Any
 
-from armstone.reach.map import ReachabilityMap
-
 __all__ = ["ReachabilityMap", "MapSettings", "build_reachability_map", "ik_agreement"]
 
 
 def __getattr__(name: str) -> Any:
-    if name in ("MapSettings", "build_reachability_map"):
-        from armstone.reach import build
+    """Everything loads on first use: the ``irm`` config block needs only ``map_settings``."""
+    if name == "ReachabilityMap":
+        from armstone.reach.map import ReachabilityMap
 
-        return getattr(build, name)
+        return ReachabilityMap
+    if name == "MapSettings":
+        from armstone.reach.map_settings import MapSettings
+
+        return MapSettings
+    if name == "build_reachability_map":
+        from armstone.reach.build import build_reachability_map
+
+        return build_reachability_map
     if name == "ik_agreement":
         from armstone.reach.agreement import ik_agreement
 

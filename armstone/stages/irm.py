@@ -25,7 +25,7 @@ from pydantic import Field
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.pipeline.units import Metres
-from armstone.reach.build import MapSettings
+from armstone.reach.map_settings import MapSettings
 
 
 class AgreementConfig(StageConfig):

@@ -29,7 +29,7 @@ it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged ==
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import Field, field_validator
 
@@ -39,11 +39,13 @@ from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-from armstone.sim.build import DriveLag, DriveLayout, DriveParams, JitterParams, ServoParams
+from armstone.sim.plant_settings import DriveLag, DriveLayout, DriveParams, JitterParams, ServoParams
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
-from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
 from armstone.stages.mpc_config import MPCConfig
+
+if TYPE_CHECKING:  # the layer's run loads when the stage runs, not with its config
+    from armstone.sim.layer_run import LayerRunSettings
 
 
 #: The plant's error sources and the arm's servo: each block is derived from the domain dataclass that
@@ -193,6 +195,8 @@ def _start_branch(cfg: SimulateConfig, model, smooth) -> str | None:
 def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSettings:
     """The domain's settings of every layer's closed loop, from the config (``start_branch``: the
     IK branch class of the start configuration, resolved against the plan)."""
+    from armstone.sim.layer_run import LayerRunSettings
+
     e = cfg.errors
     lag = e.drive_lag.response_time_s if e.drive_lag.enabled else 0.0
     servo = settings_from(ServoParams, cfg.servo)
@@ -221,6 +225,8 @@ class _LayerJob:
 
 
 def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int = 0):
+    from armstone.sim.layer_run import simulate_layer
+
     return simulate_layer(job.run, job.model, job.ref, on_progress, live, start_ns)
 
 
@@ -229,6 +235,7 @@ def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, sta
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     from armstone.sim.bead import DepositedBead
     from armstone.sim.layer_log import LogRates
+    from armstone.sim.layer_run import layer_results
     from armstone.sim.session import write_layer_files
     from armstone.sim.trace import SimTrace
 
@@ -254,6 +261,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     from armstone.io.run_clock import next_layer_start_ns, run_start_ns
     from armstone.robot.model import RobotModel
     from armstone.sim.bead import DepositedBead
+    from armstone.sim.layer_run import planned_bead
     from armstone.task.print_task import PrintTask
 
     cfg = ctx.config

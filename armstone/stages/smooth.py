@@ -17,7 +17,7 @@ from pydantic import Field
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageContext, StageDef
 from armstone.pipeline.units import Metres
-from armstone.plan.smoothing import SmoothSettings
+from armstone.plan.smooth_settings import SmoothSettings
 
 
 #: Shortcut, relax and time-stamping (armstone.plan.smoothing.SmoothSettings documents each, with its

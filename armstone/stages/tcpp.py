@@ -25,7 +25,7 @@ from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.pipeline.units import Metres, Radians
 from armstone.plan.tcpp_settings import TcppSettings
-from armstone.plan.transit import TransitSettings
+from armstone.plan.transit_settings import TransitSettings
 
 
 class ValidityConfig(StageConfig):

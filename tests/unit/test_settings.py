@@ -13,15 +13,15 @@ from armstone.control.delay_settings import BaseMeasurementDelays, DelaySettings
 from armstone.control.settings import MPCSettings
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.plan.regions_settings import RegionSettings
-from armstone.plan.smoothing import SmoothSettings
+from armstone.plan.smooth_settings import SmoothSettings
 from armstone.plan.tcpp_settings import TcppSettings
-from armstone.plan.transit import TransitSettings
-from armstone.reach.build import MapSettings
+from armstone.plan.transit_settings import TransitSettings
+from armstone.reach.map_settings import MapSettings
 from armstone.settings import check_settings, setting
 from armstone.stages.irm import IrmConfig
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-from armstone.sim.build import JitterParams, ServoParams
+from armstone.sim.plant_settings import JitterParams, ServoParams
 from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings

@@ -7,7 +7,8 @@ import pytest
 
 from armstone.errors import InputError
 from armstone.plan.tcpp import seeds_for
-from armstone.plan.transit import FootprintClear, TransitSettings, plan_transit
+from armstone.plan.transit import FootprintClear, plan_transit
+from armstone.plan.transit_settings import TransitSettings
 from armstone.plan.validity import MotionChecker
 from armstone.task import Bead, PrintedVolume, order
 from armstone.task.footprint import FootprintMap

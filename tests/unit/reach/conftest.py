@@ -16,6 +16,7 @@ def model():
 
 @pytest.fixture(scope="session")
 def small_map(model):
-    from armstone.reach.build import MapSettings, build_reachability_map
+    from armstone.reach.build import build_reachability_map
+    from armstone.reach.map_settings import MapSettings
 
     return build_reachability_map(model, MapSettings(**SMALL))

@@ -10,7 +10,8 @@ import yaml
 from armstone.errors import InputError
 from armstone.robot.batch_ik import solve_axis_ik
 from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id
-from armstone.reach.build import MapSettings, build_reachability_map, diverse_seeds
+from armstone.reach.build import build_reachability_map, diverse_seeds
+from armstone.reach.map_settings import MapSettings
 from armstone.reach.layers import shared_seeds
 from armstone.reach.orientations import orientation_matrices
 from armstone.robot.hulls import HullSet, exact_contact
