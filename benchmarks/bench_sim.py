@@ -94,10 +94,8 @@ def run_once(cfg, ref, *, shares: bool = True, write_files: Path | None = None):
     """One closed-loop layer as the stage runs it; returns (trace, metrics dict)."""
     from armstone.pipeline.settings_model import settings_from
     from armstone.robot.model import RobotModel
-    from armstone.sim.arm_errors import ArmSag
-    from armstone.sim.base_drive import BreakawayFriction, WheelSlip
     from armstone.sim.build import build_plant, layer_streams
-    from armstone.sim.plant_settings import DriveParams, JitterParams, ServoParams
+    from armstone.sim.plant_settings import ArmSag, BreakawayFriction, DriveParams, JitterParams, ServoParams, WheelSlip
     from armstone.sim.layer_log import LogRates
     from armstone.sim.localisation import build_localisation
     from armstone.sim.mpc_adapter import mpc_controller_for_layer

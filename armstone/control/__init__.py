@@ -58,7 +58,7 @@ it is measured on are test helpers: ``tests/unit/control/control_loop.py`` and
 from typing import Any
 
 from armstone.control.errors import ControlDiverged
-from armstone.control.settings import MPCSettings, RobotLimits
+from armstone.control.settings import MPCSettings
 
 __all__ = [
     "ControlDiverged",
@@ -73,7 +73,11 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """The MPC's classes load on first use: the ``mpc:`` config block needs only the settings."""
+    """The MPC's classes load on first use: the ``mpc:`` config block needs only the settings (no numpy)."""
+    if name == "RobotLimits":
+        from armstone.control.limits import RobotLimits
+
+        return RobotLimits
     if name == "WholeBodyMPC":
         from armstone.control.mpc import WholeBodyMPC
 

@@ -34,7 +34,8 @@ import numpy as np
 from armstone.control.barrier import relaxed_log_barrier, relaxed_log_barrier_value
 from armstone.control.orientation_error import nozzle_frame_quat_error
 from armstone.control.reference import ReferenceSample
-from armstone.control.settings import MPCSettings, RobotLimits
+from armstone.control.limits import RobotLimits
+from armstone.control.settings import MPCSettings
 
 TERMS = ("ee_position", "ee_orientation", "base_tracking", "base_region", "joint_position", "joint_velocity", "input")
 _TERM_ORDER = TERMS  # the order _run sums them in: five state terms, then two input terms

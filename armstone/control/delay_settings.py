@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-from armstone.control.delay import LoopLatency, ticks_of
+from armstone.control.latency import LoopLatency, ticks_of
 from armstone.settings import check_settings, setting
 
 

@@ -33,7 +33,8 @@ from armstone.control.gauss_newton import (
 )
 from armstone.control.policy import Policy, SolveStats
 from armstone.control.reference import MPCReference
-from armstone.control.settings import MPCSettings, RobotLimits
+from armstone.control.limits import RobotLimits
+from armstone.control.settings import MPCSettings
 
 
 class WholeBodyMPC:

@@ -14,16 +14,9 @@ used to grow the tree has its own metric (see :mod:`armstone.plan.space`).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-#: The authors' weights on (x, y, cos theta, sin theta, s), applied to squared differences
-#: (TCPPBasic +RRT/Node.m: ``weights = [1 1 0.3 0.3 0.1]``, ``sqrt(sum((m.^2) .* weights))``).
-AUTHORS_NODE_WEIGHTS = (1.0, 1.0, 0.3, 0.3, 0.1)
-#: The weights of this module's norm that give the authors' distance: their square roots.
-AUTHORS_WEIGHTS = tuple(float(math.sqrt(w)) for w in AUTHORS_NODE_WEIGHTS)
-
+from armstone.plan.distance_weights import AUTHORS_WEIGHTS
 
 def tcpp_distance(a: np.ndarray, b: np.ndarray, weights: tuple[float, ...] = AUTHORS_WEIGHTS) -> np.ndarray:
     """Distance from ``a`` to ``b``; ``inf`` where ``s_b <= s_a``.

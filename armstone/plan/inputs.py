@@ -75,7 +75,8 @@ def resolve_branch(branch: str, model: RobotModel) -> str | None:
     ValueError
         If ``branch`` is neither of those nor a class name.
     """
-    from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id
+    from armstone.robot.branch_names import BRANCH_NAMES, branch_id
+    from armstone.robot.branches import branch_classes
     from armstone.robot.kinematics import ArmKinematics
 
     if branch == "any":

@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from armstone.plan.distance import AUTHORS_WEIGHTS, tcpp_distance
+from armstone.plan.distance import tcpp_distance
+from armstone.plan.distance_weights import AUTHORS_WEIGHTS
 from armstone.plan.validity import MotionChecker
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from armstone.plan.distance import AUTHORS_WEIGHTS
+from armstone.plan.distance_weights import AUTHORS_WEIGHTS
 from armstone.settings import check_settings, setting
 
 

@@ -25,7 +25,7 @@ from armstone.reach.layers import ChunkJob, chunk_targets, run_chunk
 from armstone.reach.map import ReachabilityMap, branch_set
 from armstone.reach.map_settings import MapSettings
 from armstone.reach.orientations import fibonacci_cap, fibonacci_sphere
-from armstone.robot.branches import BRANCH_NAMES
+from armstone.robot.branch_names import BRANCH_NAMES
 
 if TYPE_CHECKING:
     from armstone.robot.model import RobotModel

@@ -35,7 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from armstone.robot.batch_ik import solve_axis_ik
-from armstone.robot.branches import BRANCH_NAMES, branch_classes_from_frames
+from armstone.robot.branch_names import BRANCH_NAMES
+from armstone.robot.branches import branch_classes_from_frames
 from armstone.robot.hulls import unique_rows
 from armstone.reach.orientations import yaw_angles, yaw_reference
 

@@ -1,6 +1,7 @@
 """armstone.robot: the assembled robot model, its kinematics, IK and self-collision.
 
-Light to import (numpy only); placo, pinocchio and trimesh load inside the functions that use them.
+Light to import: nothing loads before first use (numpy then); placo, pinocchio and trimesh load
+inside the functions that use them.
 
 - :class:`RobotModel` (``robot.json`` beside ``robot.urdf``), :func:`assemble_robot`;
 - :class:`ArmKinematics` (batched ``arm2nozzle`` FK and Jacobian), :class:`WholeBodyKinematics`
@@ -13,13 +14,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from armstone.robot.kinematics import ArmKinematics, WholeBodyKinematics
-from armstone.robot.model import RobotModel
-
 __all__ = ["ArmKinematics", "WholeBodyKinematics", "RobotModel", "assemble_robot", "NozzleIK", "IKResult"]
 
 
 def __getattr__(name: str) -> Any:
+    if name in ("ArmKinematics", "WholeBodyKinematics"):
+        from armstone.robot import kinematics
+
+        return getattr(kinematics, name)
+    if name == "RobotModel":
+        from armstone.robot.model import RobotModel
+
+        return RobotModel
     if name == "assemble_robot":
         from armstone.robot.assemble import assemble_robot
 

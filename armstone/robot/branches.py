@@ -23,16 +23,6 @@ from __future__ import annotations
 
 import numpy as np
 
-BRANCH_NAMES = tuple(f"{s}-{e}" for s in ("front", "back") for e in ("up", "down"))
-
-
-def branch_id(name: str) -> int:
-    """The id of a class name (``"front-up"`` -> 0); ValueError names the valid ones."""
-    try:
-        return BRANCH_NAMES.index(name)
-    except ValueError:
-        raise ValueError(f"unknown branch class {name!r}; the classes are {', '.join(BRANCH_NAMES)}") from None
-
 
 def branch_classes_from_frames(q: np.ndarray, arm2link: np.ndarray) -> np.ndarray:
     """Class ids of configurations from their link frames.

@@ -1,6 +1,7 @@
 """armstone.sim: the simulated Armstone and the closed loop that prints a layer on it.
 
-Light to import (numpy only); pybullet, placo and mcap load inside the functions that use them.
+Light to import: the package loads its errors only (the trace and the bead on first use, numpy with
+them); pybullet, placo and mcap load inside the functions that use them.
 
 - :class:`SimTrace` (``trace.npz``): one layer at the policy rate, truth and estimate, commands,
   references, solver statistics; :class:`DepositedBead` (``bead.npz``): the bead actually laid;
@@ -13,8 +14,21 @@ Light to import (numpy only); pybullet, placo and mcap load inside the functions
   ``meta`` says the run was, for the evaluation's labels), :class:`SimulationDiverged`.
 """
 
-from armstone.sim.bead import DepositedBead
+from typing import Any
+
 from armstone.sim.errors import SimulationDiverged, SimulationError
-from armstone.sim.trace import SimTrace
 
 __all__ = ["DepositedBead", "SimTrace", "SimulationDiverged", "SimulationError"]
+
+
+def __getattr__(name: str) -> Any:
+    """The files' classes load on first use: the simulate stage's config needs the settings only."""
+    if name == "SimTrace":
+        from armstone.sim.trace import SimTrace
+
+        return SimTrace
+    if name == "DepositedBead":
+        from armstone.sim.bead import DepositedBead
+
+        return DepositedBead
+    raise AttributeError(f"module 'armstone.sim' has no attribute {name!r}")

@@ -14,69 +14,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-
-from armstone.robot.rotations import quat_wxyz_multiply
-from armstone.settings import check_settings, setting
-
-
-@dataclass(frozen=True)
-class ArmSag:
-    """The end effector is lower, and tilted, at full arm stretch (paper Sec. V: about 4 mm lower).
-
-    Drop and tilt of the nozzle growing with the arm's horizontal stretch: with ``f = clip((rho - near_m) / (far_m - near_m), 0, 1)``, ``rho`` the horizontal distance from
-    the arm's base axis to the nozzle (the load moment is linear in it), the nozzle is
-    ``max_drop_m * f`` lower and its frame is turned by ``max_tilt_rad * f`` about the horizontal
-    axis ``z x u`` (``u`` the unit stretch direction), the turn that lowers what lies ahead along
-    ``u``: the base pitching toward the stretch.
-    """
-
-    enabled: bool = setting(True, doc="simulate it")
-    max_drop_m: float = setting(0.004, unit="m", ge=0, doc="drop at full stretch, m (paper Sec. V)")
-    near_m: float = setting(0.25, unit="m", ge=0, doc="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest floor point with RI >= 0.4 ahead of the base's front face for configs/robot/armstone.yaml, whose arm axis is 0.225 m behind that face; 0.2 before issue 13's mount)")
-    far_m: float = setting(0.75, unit="m", gt=0, doc="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches, 0.72 m with RI >= 0.4 in the 5 cm map)")
-    max_tilt_rad: float = setting(0.005, unit="rad", ge=0, doc="tilt of the nozzle at full stretch about the horizontal axis across the stretch, rad: the base pitching toward the arm's load (chosen here: the 4 mm drop over the 0.6 m from the front wheel axle, x = 0.3215 m in the authors' as_description/robots/as.generated.urdf, to the nozzle at full stretch is 6.7 mrad of pitch if it all came from the base; part of it is the arm's own flex, so 5 mrad)")
-
-    def __post_init__(self) -> None:
-        check_settings(self)
-
-    def _fraction(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[float, float, float]:
-        dx, dy = float(nozzle_xy[0] - world2arm_xy[0]), float(nozzle_xy[1] - world2arm_xy[1])
-        rho = math.hypot(dx, dy)
-        frac = min(max((rho - self.near_m) / (self.far_m - self.near_m), 0.0), 1.0)
-        return frac, dx, dy
-
-    def drop_m(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> float:
-        """Drop (a negative z offset), m, for the arm base at ``world2arm_xy`` (2,) and the nozzle
-        at ``nozzle_xy`` (2,), both in the world."""
-        if not self.enabled or self.max_drop_m == 0.0:
-            return 0.0
-        return -self.max_drop_m * self._fraction(world2arm_xy, nozzle_xy)[0]
-
-    def tilt(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[np.ndarray, float]:
-        """Axis (3,) and angle, rad, of the nozzle's tilt (a world-frame rotation); angle 0 when off."""
-        if not self.enabled or self.max_tilt_rad == 0.0:
-            return np.array([1.0, 0.0, 0.0]), 0.0
-        frac, dx, dy = self._fraction(world2arm_xy, nozzle_xy)
-        rho = math.hypot(dx, dy)
-        if rho < 1e-9:
-            return np.array([1.0, 0.0, 0.0]), 0.0
-        return np.array([-dy / rho, dx / rho, 0.0]), self.max_tilt_rad * frac
-
-    def apply(self, world2arm_xy: np.ndarray, nozzle_pose: np.ndarray) -> np.ndarray:
-        """The sagged nozzle pose ``(x, y, z, qw, qx, qy, qz)`` (7,) of a true one: dropped and tilted."""
-        out = np.array(nozzle_pose, dtype=np.float64)
-        if not self.enabled:
-            return out
-        out[2] += self.drop_m(world2arm_xy, out[:2])
-        axis, angle = self.tilt(world2arm_xy, out[:2])
-        if angle != 0.0:
-            h = 0.5 * angle
-            turn = np.concatenate([[math.cos(h)], math.sin(h) * axis])
-            out[3:] = quat_wxyz_multiply(turn, out[3:])
-        return out
 
 
 class JointJitter:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armstone.settings import check_settings, setting
+from armstone.sim.plant_settings import BreakawayFriction, WheelSlip
 
 
 @dataclass(frozen=True)
@@ -32,34 +32,6 @@ class MecanumGeometry:
     wheel_radius_m: float
     half_length_m: float
     half_width_m: float
-
-
-@dataclass(frozen=True)
-class BreakawayFriction:
-    """Breakaway friction of the wheels (paper Sec. II-C: slow steady motion from standstill is hard).
-
-    See the module doc; disabled means wheels never stick."""
-
-    enabled: bool = setting(True, doc="simulate it")
-    breakaway_speed_mps: float = setting(0.015, unit="m/s", ge=0, doc="commanded wheel surface speed a wheel at rest needs to start, m/s (chosen here: half the 3 cm/s print speed; the paper gives no figure)")
-    stop_speed_mps: float = setting(0.005, unit="m/s", ge=0, doc="a moving wheel commanded below this sticks, m/s (chosen here: a third of the breakaway speed, the usual static/kinetic hysteresis)")
-
-    def __post_init__(self) -> None:
-        check_settings(self)
-
-
-@dataclass(frozen=True)
-class WheelSlip:
-    """Wheel slip: why wheel odometry drifts (paper Sec. VI-B).
-
-    Slip between wheel and floor: per-layer scale error (std) and speed-proportional noise."""
-
-    enabled: bool = setting(True, doc="simulate it")
-    scale_std: float = setting(0.02, ge=0, doc="std of a per-layer scale error of the motion on each axis (chosen here: 2 %, typical of mecanum odometry on a hard floor)")
-    noise_std: float = setting(0.05, ge=0, doc="std of random slip per tick as a fraction of the motion (chosen here)")
-
-    def __post_init__(self) -> None:
-        check_settings(self)
 
 
 class HolonomicBase:

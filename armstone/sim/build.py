@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from armstone.robot.model import RobotModel
-from armstone.sim.arm_errors import ArmSag, JointJitter
-from armstone.sim.base_drive import BreakawayFriction, HolonomicBase, MecanumGeometry, WheelSlip
+from armstone.sim.arm_errors import JointJitter
+from armstone.sim.base_drive import HolonomicBase, MecanumGeometry
 from armstone.sim.plant import Plant
-from armstone.sim.plant_settings import DriveParams, JitterParams, ServoParams
+from armstone.sim.plant_settings import ArmSag, BreakawayFriction, DriveParams, JitterParams, ServoParams, WheelSlip
 from armstone.sim.pybullet_robot import PybulletRobot
 
 

@@ -18,10 +18,8 @@ import numpy as np
 
 from armstone.control.delay import LoopLatency
 from armstone.control.settings import MPCSettings
-from armstone.sim.arm_errors import ArmSag
-from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.bead import DepositedBead
-from armstone.sim.plant_settings import DriveParams, JitterParams, ServoParams
+from armstone.sim.plant_settings import ArmSag, BreakawayFriction, DriveParams, JitterParams, ServoParams, WheelSlip
 from armstone.sim.localisation_settings import LocalisationSettings
 from armstone.sim.run_labels import run_meta
 from armstone.sim.session import LayerReference

@@ -107,7 +107,7 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
     """
     from armstone.control.mpc import WholeBodyMPC
     from armstone.control.reference import MPCReference
-    from armstone.control.settings import RobotLimits
+    from armstone.control.limits import RobotLimits
     from armstone.robot.kinematics import WholeBodyKinematics
 
     mpc = WholeBodyMPC(WholeBodyKinematics.from_model(model), RobotLimits.from_model(model), settings)

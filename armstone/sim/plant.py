@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armstone.sim.arm_errors import ArmSag, JointJitter
+from armstone.sim.arm_errors import JointJitter
+from armstone.sim.plant_settings import ArmSag
 from armstone.sim.base_drive import HolonomicBase, integrate_se2
 from armstone.sim.pybullet_robot import PybulletRobot
 

@@ -1,12 +1,21 @@
-"""The simulated drive's and arm servo's tunables (:class:`DriveLayout`, :class:`DriveLag`,
-:class:`ServoParams`, :class:`JitterParams`) and the drive's plain parameters (:class:`DriveParams`),
-apart from the plant's builder so the simulate stage's config loads without pybullet's side."""
+"""The simulated plant's tunables: the drive (:class:`DriveLayout`, :class:`DriveLag`, the plain
+:class:`DriveParams`), the wheels (:class:`BreakawayFriction`, :class:`WheelSlip`), the arm's servo,
+jitter and sag (:class:`ServoParams`, :class:`JitterParams`, :class:`ArmSag`).
+
+Apart from the plant (:mod:`~armstone.sim.base_drive`, :mod:`~armstone.sim.arm_errors`,
+:mod:`~armstone.sim.build`) so the simulate stage's config loads without it, and without numpy: a
+warm no-op never imports numpy (``armstone.pipeline.artifact``)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from armstone.settings import check_settings, setting
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 @dataclass(frozen=True)
@@ -71,3 +80,92 @@ class JitterParams:
 
     def __post_init__(self) -> None:
         check_settings(self)
+
+
+@dataclass(frozen=True)
+class BreakawayFriction:
+    """Breakaway friction of the wheels (paper Sec. II-C: slow steady motion from standstill is hard).
+
+    See the module doc; disabled means wheels never stick."""
+
+    enabled: bool = setting(True, doc="simulate it")
+    breakaway_speed_mps: float = setting(0.015, unit="m/s", ge=0, doc="commanded wheel surface speed a wheel at rest needs to start, m/s (chosen here: half the 3 cm/s print speed; the paper gives no figure)")
+    stop_speed_mps: float = setting(0.005, unit="m/s", ge=0, doc="a moving wheel commanded below this sticks, m/s (chosen here: a third of the breakaway speed, the usual static/kinetic hysteresis)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class WheelSlip:
+    """Wheel slip: why wheel odometry drifts (paper Sec. VI-B).
+
+    Slip between wheel and floor: per-layer scale error (std) and speed-proportional noise."""
+
+    enabled: bool = setting(True, doc="simulate it")
+    scale_std: float = setting(0.02, ge=0, doc="std of a per-layer scale error of the motion on each axis (chosen here: 2 %, typical of mecanum odometry on a hard floor)")
+    noise_std: float = setting(0.05, ge=0, doc="std of random slip per tick as a fraction of the motion (chosen here)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class ArmSag:
+    """The end effector is lower, and tilted, at full arm stretch (paper Sec. V: about 4 mm lower).
+
+    Drop and tilt of the nozzle growing with the arm's horizontal stretch: with ``f = clip((rho - near_m) / (far_m - near_m), 0, 1)``, ``rho`` the horizontal distance from
+    the arm's base axis to the nozzle (the load moment is linear in it), the nozzle is
+    ``max_drop_m * f`` lower and its frame is turned by ``max_tilt_rad * f`` about the horizontal
+    axis ``z x u`` (``u`` the unit stretch direction), the turn that lowers what lies ahead along
+    ``u``: the base pitching toward the stretch.
+    """
+
+    enabled: bool = setting(True, doc="simulate it")
+    max_drop_m: float = setting(0.004, unit="m", ge=0, doc="drop at full stretch, m (paper Sec. V)")
+    near_m: float = setting(0.25, unit="m", ge=0, doc="horizontal nozzle distance from the arm's base axis with no drop, m (chosen here: the closest floor point with RI >= 0.4 ahead of the base's front face for configs/robot/armstone.yaml, whose arm axis is 0.225 m behind that face; 0.2 before issue 13's mount)")
+    far_m: float = setting(0.75, unit="m", gt=0, doc="horizontal distance of full stretch, m (chosen here: the farthest floor point the mount reaches, 0.72 m with RI >= 0.4 in the 5 cm map)")
+    max_tilt_rad: float = setting(0.005, unit="rad", ge=0, doc="tilt of the nozzle at full stretch about the horizontal axis across the stretch, rad: the base pitching toward the arm's load (chosen here: the 4 mm drop over the 0.6 m from the front wheel axle, x = 0.3215 m in the authors' as_description/robots/as.generated.urdf, to the nozzle at full stretch is 6.7 mrad of pitch if it all came from the base; part of it is the arm's own flex, so 5 mrad)")
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+    def _fraction(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[float, float, float]:
+        dx, dy = float(nozzle_xy[0] - world2arm_xy[0]), float(nozzle_xy[1] - world2arm_xy[1])
+        rho = math.hypot(dx, dy)
+        frac = min(max((rho - self.near_m) / (self.far_m - self.near_m), 0.0), 1.0)
+        return frac, dx, dy
+
+    def drop_m(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> float:
+        """Drop (a negative z offset), m, for the arm base at ``world2arm_xy`` (2,) and the nozzle
+        at ``nozzle_xy`` (2,), both in the world."""
+        if not self.enabled or self.max_drop_m == 0.0:
+            return 0.0
+        return -self.max_drop_m * self._fraction(world2arm_xy, nozzle_xy)[0]
+
+    def tilt(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[np.ndarray, float]:
+        """Axis (3,) and angle, rad, of the nozzle's tilt (a world-frame rotation); angle 0 when off."""
+        import numpy as np  # here, not at the top: the ``errors.sag`` config loads without numpy
+        if not self.enabled or self.max_tilt_rad == 0.0:
+            return np.array([1.0, 0.0, 0.0]), 0.0
+        frac, dx, dy = self._fraction(world2arm_xy, nozzle_xy)
+        rho = math.hypot(dx, dy)
+        if rho < 1e-9:
+            return np.array([1.0, 0.0, 0.0]), 0.0
+        return np.array([-dy / rho, dx / rho, 0.0]), self.max_tilt_rad * frac
+
+    def apply(self, world2arm_xy: np.ndarray, nozzle_pose: np.ndarray) -> np.ndarray:
+        """The sagged nozzle pose ``(x, y, z, qw, qx, qy, qz)`` (7,) of a true one: dropped and tilted."""
+        import numpy as np
+
+        from armstone.robot.rotations import quat_wxyz_multiply
+        out = np.array(nozzle_pose, dtype=np.float64)
+        if not self.enabled:
+            return out
+        out[2] += self.drop_m(world2arm_xy, out[:2])
+        axis, angle = self.tilt(world2arm_xy, out[:2])
+        if angle != 0.0:
+            h = 0.5 * angle
+            turn = np.concatenate([[math.cos(h)], math.sin(h) * axis])
+            out[3:] = quat_wxyz_multiply(turn, out[3:])
+        return out

@@ -56,7 +56,7 @@ def start_configuration(
     InputError
         If no collision-free solution within the joint limits reaches the point.
     """
-    from armstone.robot.branches import branch_id
+    from armstone.robot.branch_names import branch_id
     from armstone.robot.ik import NozzleIK
 
     axis = matrix_from_quat_wxyz(np.asarray(nozzle_quat_wxyz, dtype=np.float64))[:, 2]

@@ -37,9 +37,8 @@ from armstone.control.delay_settings import BaseMeasurementDelays, DelaySettings
 from armstone.io.run_clock import DEFAULT_RUN_START_UTC
 from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
-from armstone.sim.arm_errors import ArmSag
-from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-from armstone.sim.plant_settings import DriveLag, DriveLayout, DriveParams, JitterParams, ServoParams
+from armstone.sim.plant_settings import (ArmSag, BreakawayFriction, DriveLag, DriveLayout, DriveParams, JitterParams,
+                                         ServoParams, WheelSlip)
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
 from armstone.stages.mpc_config import MPCConfig

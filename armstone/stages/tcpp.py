@@ -51,7 +51,7 @@ class ValidityConfig(StageConfig):
     @field_validator("branch")
     @classmethod
     def _known_branch(cls, v: str) -> str:
-        from armstone.robot.branches import BRANCH_NAMES
+        from armstone.robot.branch_names import BRANCH_NAMES
 
         if v not in ("home", "any", *BRANCH_NAMES):
             raise ValueError(f"unknown branch {v!r}: use 'home', 'any' or one of {', '.join(BRANCH_NAMES)}")

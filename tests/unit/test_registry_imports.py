@@ -37,3 +37,11 @@ def test_the_registry_loads_settings_not_the_domain_run():
     loaded = set(json.loads(out))
     assert "armstone.plan.tcpp_settings" in loaded and "armstone.reach.map_settings" in loaded  # it looked
     assert sorted(m for m in RUN_ONLY if m in loaded) == []
+
+
+def test_the_registry_loads_no_numpy():
+    # a warm no-op never imports numpy (armstone.pipeline.artifact counts on it): the settings
+    # modules the stage configs are derived from import none
+    code = "import sys\nfrom armstone.stages import registry\nregistry()\nprint('numpy' in sys.modules)\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

@@ -19,9 +19,7 @@ from armstone.plan.transit_settings import TransitSettings
 from armstone.reach.map_settings import MapSettings
 from armstone.settings import check_settings, setting
 from armstone.stages.irm import IrmConfig
-from armstone.sim.arm_errors import ArmSag
-from armstone.sim.base_drive import BreakawayFriction, WheelSlip
-from armstone.sim.plant_settings import JitterParams, ServoParams
+from armstone.sim.plant_settings import ArmSag, BreakawayFriction, JitterParams, ServoParams, WheelSlip
 from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings

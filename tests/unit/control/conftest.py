@@ -29,6 +29,6 @@ def kin(robot):
 
 @pytest.fixture(scope="session")
 def limits(robot):
-    from armstone.control.settings import RobotLimits
+    from armstone.control.limits import RobotLimits
 
     return RobotLimits.from_model(robot)

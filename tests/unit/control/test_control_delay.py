@@ -10,7 +10,8 @@ import pytest
 from armstone.control.delay import HISTORY_TICKS, DelayCompensatedPolicy, DelayPredictor, LoopLatency, ticks_of
 from armstone.control.dynamics import integrate
 from armstone.control.policy import Policy, SolveStats
-from armstone.sim.base_drive import BreakawayFriction, HolonomicBase, MecanumGeometry, WheelSlip
+from armstone.sim.base_drive import HolonomicBase, MecanumGeometry
+from armstone.sim.plant_settings import BreakawayFriction, WheelSlip
 
 DT = 0.01
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armstone.plan.distance import AUTHORS_NODE_WEIGHTS, AUTHORS_WEIGHTS, path_length, tcpp_distance
+from armstone.plan.distance import path_length, tcpp_distance
+from armstone.plan.distance_weights import AUTHORS_NODE_WEIGHTS, AUTHORS_WEIGHTS
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -9,7 +9,8 @@ import yaml
 
 from armstone.errors import InputError
 from armstone.robot.batch_ik import solve_axis_ik
-from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id
+from armstone.robot.branch_names import BRANCH_NAMES, branch_id
+from armstone.robot.branches import branch_classes
 from armstone.reach.build import build_reachability_map, diverse_seeds
 from armstone.reach.map_settings import MapSettings
 from armstone.reach.layers import shared_seeds

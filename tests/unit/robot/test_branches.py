@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from armstone.robot.kinematics import ArmKinematics
-from armstone.robot.branches import BRANCH_NAMES, branch_classes, branch_id, wrist_signs
+from armstone.robot.branch_names import BRANCH_NAMES, branch_id
+from armstone.robot.branches import branch_classes, wrist_signs
 
 
 def test_names_and_ids_round_trip():

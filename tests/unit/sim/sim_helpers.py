@@ -10,8 +10,9 @@ import numpy as np
 
 from armstone.robot import RobotModel, WholeBodyKinematics
 from armstone.robot.rotations import matrix_from_quat_wxyz
-from armstone.sim.arm_errors import ArmSag, JointJitter
-from armstone.sim.base_drive import BreakawayFriction, HolonomicBase, MecanumGeometry, WheelSlip
+from armstone.sim.arm_errors import JointJitter
+from armstone.sim.base_drive import HolonomicBase, MecanumGeometry
+from armstone.sim.plant_settings import ArmSag, BreakawayFriction, WheelSlip
 from armstone.sim.plant import Plant
 from armstone.sim.pybullet_robot import PybulletRobot
 from armstone.sim.timeline import LayerTimeline, sample_timeline, tick_times

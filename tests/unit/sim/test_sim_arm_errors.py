@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armstone.sim.arm_errors import ArmSag, JointJitter
+from armstone.sim.arm_errors import JointJitter
+from armstone.sim.plant_settings import ArmSag
 
 
 def test_sag_grows_linearly_from_near_to_far():

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from armstone.sim.base_drive import BreakawayFriction, HolonomicBase, MecanumGeometry, WheelSlip, integrate_body_velocity
+from armstone.sim.base_drive import HolonomicBase, MecanumGeometry, integrate_body_velocity
+from armstone.sim.plant_settings import BreakawayFriction, WheelSlip
 
 GEOM = MecanumGeometry(0.076, 0.3, 0.26)
 OFF = BreakawayFriction(False, 0.015, 0.005)
