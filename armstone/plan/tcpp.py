@@ -32,7 +32,8 @@ def seeds_for(seed: int, layer: int) -> tuple[int, np.random.Generator]:
     return ompl_seed, np.random.default_rng(ss.spawn(1)[0])
 
 
-def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSettings, seed: int) -> BasePath:
+def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSettings, seed: int,
+               starts: np.ndarray | None = None) -> BasePath:
     """Plan the base path of one layer.
 
     Parameters
@@ -44,6 +45,10 @@ def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSett
     settings : TcppSettings
     seed : int
         Same seed, same path (in this process or any other).
+    starts : ndarray, shape (k, 4), optional
+        RRT*'s roots as chart states ``(s, q_x, q_y, psi)`` at ``problem.bounds.s_lo`` (a re-plan
+        from where the robot is, :mod:`armstone.plan.replan`); the first node then stays one of
+        them. Default: ``settings.start_samples`` valid states drawn there.
 
     Returns
     -------
@@ -65,8 +70,10 @@ def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSett
     ompl_seed, rng = seeds_for(seed, layer)
     find_stuck(layer, track, bounds, validity, settings, checker.resolution_m, rng, mode="precheck")
     t_precheck = time.perf_counter() - t_begin
-    starts = valid_at(track, bounds, validity, bounds.s_lo, settings.start_samples, rng,
-                      settings.sample_batch, settings.sample_batches)
+    fixed_start = starts is not None
+    if starts is None:
+        starts = valid_at(track, bounds, validity, bounds.s_lo, settings.start_samples, rng,
+                          settings.sample_batch, settings.sample_batches)
     goals = valid_at(track, bounds, validity, bounds.s_hi, settings.goal_samples, rng,
                      settings.sample_batch, settings.sample_batches)
     for pool, s_end in ((starts, bounds.s_lo), (goals, bounds.s_hi)):
@@ -120,7 +127,8 @@ def plan_layer(problem: LayerProblem, checker: MotionChecker, settings: TcppSett
         ou.setLogLevel(level)
     # the scalar conversion, bit for bit the one the motion validator checked
     nodes = unwrap_nodes(np.array([(*track.world_from_chart_scalar(*c), c[0]) for c in chart]))
-    nodes, stats["ends_settled"] = settle_ends(nodes, track, checker, settings.distance_weights)
+    nodes, stats["ends_settled"] = settle_ends(nodes, track, checker, settings.distance_weights,
+                                               settle_start=not fixed_start)
     stats["path_length"] = path_length(nodes, settings.distance_weights)
     stats["nodes"] = float(len(nodes))
     return BasePath(layer=layer, nodes=nodes, stats=stats, timings=timings)
@@ -196,7 +204,8 @@ def _grow(planner, si, target: int, time_left_s: float) -> bool:
 
 
 
-def settle_ends(nodes: np.ndarray, track, checker: MotionChecker, weights) -> tuple[np.ndarray, float]:
+def settle_ends(nodes: np.ndarray, track, checker: MotionChecker, weights,
+                settle_start: bool = True) -> tuple[np.ndarray, float]:
     """Move the path's free ends next to their neighbours where that is valid and shorter.
 
     The layer's first and last base poses are free (any valid pose at the first and last ``s``),
@@ -211,6 +220,8 @@ def settle_ends(nodes: np.ndarray, track, checker: MotionChecker, weights) -> tu
     track : LayerTrack
     checker : MotionChecker
     weights : tuple of 5 floats
+    settle_start : bool
+        Offer the first end too (False: it is where the robot is, and stays).
 
     Returns
     -------
@@ -224,7 +235,7 @@ def settle_ends(nodes: np.ndarray, track, checker: MotionChecker, weights) -> tu
     if len(nodes) < 3:
         return nodes, 0.0
     moved = 0
-    for end, nb in ((len(nodes) - 1, len(nodes) - 2), (0, 1)):
+    for end, nb in ((len(nodes) - 1, len(nodes) - 2), (0, 1))[: 2 if settle_start else 1]:
         chart = track.chart_from_world(nodes[nb : nb + 1])[0]
         chart[0] = nodes[end, 3]
         cand = np.array([*track.world_from_chart_scalar(*chart), nodes[end, 3]])

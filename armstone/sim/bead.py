@@ -56,8 +56,14 @@ class DepositedBead(LayerFile):
 
     @classmethod
     def from_trace(cls, trace: SimTrace) -> DepositedBead:
-        """The bead of a simulated layer: its true nozzle path, flagged where it extruded."""
-        return cls(trace.layer, trace.t_s.copy(), trace.ee_true[:, :3].copy(), trace.s_m.copy(), trace.extruding.copy())
+        """The bead of a simulated layer: its true nozzle path, flagged where it extruded.
+
+        Its ``s`` is the furthest the reference had reached (the running maximum of the trace's): a
+        layer that resumed after a fault (:mod:`armstone.sim.recovery`) re-prints the overlap after
+        the material beyond it, so that is its print order; without a resume it is the trace's ``s``.
+        """
+        return cls(trace.layer, trace.t_s.copy(), trace.ee_true[:, :3].copy(), np.maximum.accumulate(trace.s_m),
+                   trace.extruding.copy())
 
     def extruded_xyz(self) -> np.ndarray:
         """Positions where material flowed. Shape (k, 3)."""

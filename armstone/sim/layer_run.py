@@ -53,6 +53,12 @@ class LayerRunSettings:
         seeds and ``start_ik_restarts`` restarts, in IK branch class ``start_branch`` (None: any).
     error_sources : tuple of str
         The plant's error sources that are on (the trace's ``meta`` records them).
+    faults : armstone.sim.recovery.FaultRun or None
+        Faults to inject, their detection and the recovery (:mod:`armstone.sim.recovery`); None:
+        none, the loop as without them, bit for bit.
+    replan : ReplanSource or None
+        Where a recovery's re-plan reads the task, map and robot (None: no re-plan, a detected
+        fault stops the layer).
     """
 
     seed: int
@@ -73,6 +79,22 @@ class LayerRunSettings:
     start_ik_restarts: int
     start_branch: str | None
     error_sources: tuple[str, ...]
+    faults: Any = None
+    replan: ReplanSource | None = None
+
+
+@dataclass(frozen=True)
+class ReplanSource:
+    """The folders a recovery re-plans from (the plan's task, reachability map and robot), isValid's
+    definition (the plan's ``validity.json``), Eq. 7's parameters of the layer's regions, the plan's
+    seed."""
+
+    task_dir: str
+    irm_dir: str
+    robot_dir: str
+    spec: Any
+    regions: Any
+    seed: int
 
 
 def simulate_layer(run: LayerRunSettings, model, ref: LayerReference, on_progress: Callable[[float], Any] | None = None,
@@ -114,6 +136,12 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
                                               compute_from_solve_time=run.compute_measured)
         meta = run_meta(s.mode, run.localisation.kind, run.seed, s.region_frame, list(run.error_sources),
                         s.delay_compensation)
+        if run.faults is not None:
+            from armstone.sim.faults import LayerFaults
+
+            faults = LayerFaults(run.faults.events, ref.layer, run.seed, float(ref.t_s[0]))
+            if faults:
+                return _run_faulted(run, model, ref, shown, loc, faults, meta, on_progress)
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=run.mpc_rate_hz,
                                     max_ee_error_m=run.max_ee_error_m, q_start=run.q_start, meta=meta,
                                     start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
@@ -121,6 +149,46 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
                                     compute_from_solve_time=run.compute_measured)
     finally:
         plant.close()
+
+
+def _run_faulted(run: LayerRunSettings, model, ref: LayerReference, plant, loc, faults, meta, on_progress) -> SimTrace:
+    """A layer with faults (:func:`armstone.sim.recovery.run_faulted_layer`), re-planning from ``run.replan``."""
+    from armstone.sim.mpc_adapter import mpc_controller_for_layer
+    from armstone.sim.recovery import run_faulted_layer
+
+    s = run.mpc
+
+    def make_controller(r: LayerReference):
+        return mpc_controller_for_layer(model, s, r, s.region_frame, latency=run.latency,
+                                        base_rate_hz=run.drive.rate_hz, compute_from_solve_time=run.compute_measured)
+
+    return run_faulted_layer(ref, model, plant, loc, make_controller, faults, run.faults,
+                             _replanner(run, ref), mpc_rate_hz=run.mpc_rate_hz, max_ee_error_m=run.max_ee_error_m,
+                             region_frame=s.region_frame, meta=meta, on_progress=on_progress, q_start=run.q_start,
+                             start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
+                             start_branch=run.start_branch, latency=run.latency,
+                             compute_from_solve_time=run.compute_measured)
+
+
+def _replanner(run: LayerRunSettings, ref: LayerReference):
+    """``replanner(s_from, s_printed, pose)`` of the layer (its inputs loaded now, before the loop), or None."""
+    src = run.replan
+    if src is None or not run.faults.recovery.enabled:
+        return None
+    from armstone.plan.inputs import load_inputs_cached
+    from armstone.plan.replan import replan_rest
+    from armstone.plan.smoothing import SmoothSettings
+
+    inputs = load_inputs_cached(src.task_dir, src.irm_dir, src.robot_dir, src.spec)
+    problem = inputs.problems([ref.layer])[ref.layer]
+    layer = inputs.task.layers[ref.layer]
+    planner, smooth = run.faults.recovery.planner_settings(), SmoothSettings()
+
+    def replanner(s_from: float, s_printed: float, pose: np.ndarray):
+        return replan_rest(problem, src.spec.resolution_m, src.spec.resolution_rad, s_from, s_printed, pose,
+                           layer.s_m, layer.t_s, planner, smooth, src.regions, src.seed)
+
+    return replanner
 
 
 def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
@@ -133,6 +201,7 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     from armstone.robot.branches import branch_classes
     from armstone.robot.kinematics import ArmKinematics
     from armstone.sim.contacts import footprint_contacts
+    from armstone.sim.fault_metrics import fault_metrics
     from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
     from armstone.sim.timeline import rate_ticks
     from armstone.task.layer import ORDER_STRIDE
@@ -144,13 +213,19 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
+    m |= fault_metrics(trace)
     m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(file_timings)
+    if "faults" in trace.meta:
+        walls["replan_time_s"] = float(trace.meta.get("replan_time_s", float("nan")))
+        walls["replan_time_max_s"] = float(trace.meta.get("replan_time_max_s", float("nan")))
     written = sum(file_timings.values())
     walls["realtime_factor_with_files"] = (trace.duration_s / (walls["wall_s"] + written) if walls["wall_s"] > 0
                                            else float("nan"))
-    m["diverged"] = float(trace.meta.get("status") != "complete")
+    m["diverged"] = float(trace.meta.get("status") not in ("complete", "stopped"))
+    if trace.meta.get("status") == "stopped":
+        m["stopped"] = 1.0
     if m["diverged"]:
         m["diverged_t_s"] = trace.duration_s
     m["loop_delay_arm_ms"], m["loop_delay_base_ms"] = loop_delays_ms(trace.meta.get("delay_ticks", {}), trace.meta)

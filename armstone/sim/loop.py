@@ -167,6 +167,8 @@ def run_layer(
     meta: dict[str, Any] | None = None,
     on_progress: Callable[[float], None] | None = None,
     progress_every_s: float = 1.0,
+    monitor: Callable[[int, float, Any, np.ndarray], str | None] | None = None,
+    resume: tuple[Any, np.ndarray] | None = None,
 ) -> SimTrace:
     """Simulate one layer in closed loop.
 
@@ -198,6 +200,13 @@ def run_layer(
         Copied into the trace's ``meta``.
     on_progress : callable, optional
         Called with the simulated seconds advanced, about every ``progress_every_s``.
+    monitor : callable, optional
+        ``monitor(k, t, state, est) -> reason or None`` each tick, after the command is computed; a
+        reason ends the loop there with status ``"stopped"`` (a fault detected,
+        :mod:`armstone.sim.fault_detect`), tick ``k`` the trace's last sample.
+    resume : (PlantState, ndarray), optional
+        Continue from the plant's current state and this base estimate instead of resetting the
+        plant and the localisation to ``base_start``, ``q_start`` (a segment after a recovery).
 
     Returns
     -------
@@ -224,8 +233,11 @@ def run_layer(
     def diverged(k: int, what: str, upto: int) -> SimulationDiverged:
         return SimulationDiverged(layer, float(t_grid[k]), what, rec.trace(upto, "diverged", what))
 
-    state = plant.reset(float(t_grid[0]), base_start, q_start)
-    est = localisation.reset(state.base_xyyaw)
+    if resume is None:
+        state = plant.reset(float(t_grid[0]), base_start, q_start)
+        est = localisation.reset(state.base_xyyaw)
+    else:
+        state, est = resume
     controller.reset(float(t_grid[0]), np.concatenate([est, state.q]))
     schedule = _PolicySchedule(controller, rec, update, lat.compute, dt, compute_from_solve_time, diverged)
     sensing = _Sensing(rec, lat.base_measurement, lat.arm_measurement)
@@ -250,6 +262,11 @@ def run_layer(
         lost = _tracking_lost(state.ee, ee_ref_xyz[k], max_err2, max_ee_error_m)
         if lost is not None:
             raise diverged(k, lost, k + 1)
+        if monitor is not None:
+            why = monitor(k, t, state, est)
+            if why is not None:
+                progress.finish(t)
+                return rec.trace(k + 1, "stopped", why)
         if k == n - 1:
             break
         state = plant.step(actuation.held(k, u))

@@ -137,6 +137,17 @@ class Plant:
         self.t = self._k * self.dt + self._t0
         return self._read(v_true, v_odom, limit_hit)
 
+    def displace_base(self, dx_m: float, dy_m: float) -> None:
+        """Move the true base by ``(dx_m, dy_m)`` in the world, unseen by the wheels (a slip burst,
+        :mod:`armstone.sim.faults`); the next :meth:`step` starts from there."""
+        x, y, th = self._pose
+        self._pose = (x + float(dx_m), y + float(dy_m), th)
+        self.robot.set_base_pose(self._pose)
+
+    def current_state(self) -> PlantState:
+        """The truth now, without stepping (velocities zero): where a resumed loop starts."""
+        return self._read((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), False)
+
     @property
     def q_setpoint(self) -> np.ndarray:
         """The arm interface's joint setpoints (the integrated commands, clipped at the limits), rad."""

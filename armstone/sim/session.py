@@ -87,9 +87,10 @@ def simulate_print_layer(
     latency: LoopLatency | None = None,
     compute_from_solve_time: bool = False,
     start_branch: str | None = None,
+    monitor: Callable[[int, float, Any, np.ndarray], str | None] | None = None,
 ) -> SimTrace:
     """Simulate one layer in closed loop (see :func:`armstone.sim.loop.run_layer`, which takes
-    ``latency`` and ``compute_from_solve_time``).
+    ``latency``, ``compute_from_solve_time`` and ``monitor``).
 
     The base starts at the base reference's pose at the layer start, at rest; the arm at
     ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point
@@ -114,7 +115,7 @@ def simulate_print_layer(
             raise InputError(f"q_start needs {model.n_joints} joint positions, got {q0.shape}", key="q_start")
     return run_layer(ref.layer, plant, localisation, controller, tl, base0, q0, mpc_rate_hz=mpc_rate_hz,
                      max_ee_error_m=max_ee_error_m, latency=latency, compute_from_solve_time=compute_from_solve_time,
-                     meta=meta, on_progress=on_progress)
+                     meta=meta, on_progress=on_progress, monitor=monitor)
 
 
 def write_layer_files(

@@ -35,9 +35,10 @@ _FORMAT_V1 = "armstone.sim.trace/1"
 TIMINGS_FORMAT = "armstone.sim.trace-timings/1"
 #: Array fields that hold wall-clock times, written to the timings file, never to the trace.
 WALL_CLOCK = ("solve_time_s",)
-#: ``meta`` entries that differ from run to run (wall and CPU time of the layer's simulation, s):
+#: ``meta`` entries that differ from run to run (wall and CPU time of the layer's simulation, s; the
+#: wall time of a faulted layer's re-plans, all and the longest, :mod:`armstone.sim.recovery`):
 #: kept in the timings file, never in the trace.
-TIMING_META = ("wall_time_s", "cpu_time_s")
+TIMING_META = ("wall_time_s", "cpu_time_s", "replan_time_s", "replan_time_max_s")
 
 #: Fields stored as float32 (read back as float64). What the precision allows: they are poses,
 #: velocities, commands and barrier values within a few metres (or radians) of zero, where float32's

@@ -43,6 +43,7 @@ from armstone.sim.build import DriveLag, DriveLayout, DriveParams, JitterParams,
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
+from armstone.stages.faults_config import FaultsConfig
 from armstone.stages.mpc_config import MPCConfig
 
 
@@ -150,6 +151,7 @@ class SimulateConfig(StageConfig):
     localisation: LocalisationConfig = LocalisationConfig()
     delay: DelayConfig = DelayConfig()
     log: LogConfig = LogConfig()
+    faults: FaultsConfig = FaultsConfig()
 
 
 def _layer_reference(task, smooth, regions, L: int):
@@ -278,6 +280,13 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                              f"two_sided", key="mpc.region_form")
     start_branch = _start_branch(cfg, model, ctx.input("smooth")) if cfg.q_start is None else None
     run_settings = _run_settings(cfg, start_branch)
+    if cfg.faults.events:
+        from dataclasses import replace
+
+        from armstone.stages.faults_config import fault_run, replan_source
+
+        run_settings = replace(run_settings, faults=fault_run(cfg.faults),
+                               replan=replan_source(cfg.faults, ctx, cfg.seed, layers))
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
     # One timeline for the run: each layer starts a tick after the previous one's last sample.
@@ -360,7 +369,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="7",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="8",  # 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={
@@ -368,6 +377,7 @@ STAGE = StageDef(
         "robot": InputSpec("robot", doc="the assembled robot (robot.json)"),
         "smooth": InputSpec("smooth", doc="the base reference per layer (layer<L>/reference.npz)"),
         "regions": InputSpec("regions", optional=True, doc="feasible regions per layer (layer<L>/regions.npz); barrier and hybrid modes need them"),
+        "irm": InputSpec("irm", optional=True, doc="the reachability map (rm.npz): a recovery from a fault (faults:) re-plans the rest of the layer with it"),
     },
     doc=__doc__,
 )
