@@ -117,7 +117,7 @@ class Replanned:
 def _roots(problem: LayerProblem, validity, s_from: float, pose: np.ndarray, settings: TcppSettings,
            rng: np.random.Generator) -> tuple[np.ndarray, float]:
     """Chart roots at ``s_from``: the actual pose when it is valid and inside the chart's box, else
-    the valid samples nearest to it; and how far the first root is from the pose, m."""
+    the valid samples nearest to it; and how far the nearest root is from the pose, m (0: the pose)."""
     track, b = problem.track, problem.bounds
     state = np.array([pose[0], pose[1], pose[2], s_from])
     chart = track.chart_from_world(state[None, :])[0]
@@ -184,6 +184,8 @@ def replan_rest(problem: LayerProblem, resolution_m: float, resolution_rad: floa
     nodes = path.nodes.copy()
     # the first node's yaw on the robot's own (unwrapped) yaw: the reference starts where it is
     nodes[:, 2] += 2 * math.pi * round((pose[2] - nodes[0, 2]) / (2 * math.pi))
+    if moved > 0.0:  # RRT* chose one of the nearest valid roots
+        moved = float(np.hypot(*(nodes[0, :2] - pose[:2])))
     t1 = time.perf_counter()
     s = np.asarray(layer_s_m, dtype=float)
     t = np.asarray(layer_t_s, dtype=float)

@@ -21,7 +21,8 @@ layers of a run follow one another. Topics:
 ``/errors`` (``armstone.TrackingError``), ``/state`` (``armstone.RobotState``), ``/solver`` (``armstone.SolverStats``)
     Plottable doubles: end-effector and base errors, joints and commands, solver statistics.
 ``/log`` (``foxglove.Log``)
-    How the layer ended.
+    Each injected fault at its onset, each stop and each resume of a recovery
+    (:mod:`armstone.sim.recovery`), and how the layer ended.
 
 Metadata ``armstone.layer``: one key per fact (lists joined with ``, ``, nested keys dotted).
 Nothing wall-clock goes in (no solve times, no wall time): the log is the same for the same
@@ -175,6 +176,21 @@ def robot_entities(t_ns: int, robot: RobotForLog | None, base_size_m, bead_width
     return ents
 
 
+def fault_log_entries(meta: dict[str, Any]) -> list[tuple[float, int, str]]:
+    """``(t_s, level, message)`` of each fault, stop and resume a trace's ``meta`` records, in time order."""
+    out: list[tuple[float, int, str]] = []
+    for f in meta.get("faults", []):
+        extra = f", {100 * f['size_m']:.1f} cm at {f['direction_rad']:.2f} rad" if f["kind"] in ("wheel_slip", "loc_jump") else ""
+        out.append((float(f["t_s"]), 3, f"fault {f['index']}: {f['kind']} for {f['duration_s']:.2f} s{extra}"))
+    for r in meta.get("recoveries", []):
+        out.append((float(r["t_detect_s"]), 3, f"stopped extruding ({r['kind']}, detected after "
+                    f"{r['detected_after_s']:.2f} s): {r['reason']}"))
+        if r.get("resumed"):
+            out.append((float(r["t_resume_s"]), 2, f"resumed at s = {r['s_resume_m']:.3f} m (printed to "
+                        f"{r['s_printed_m']:.3f} m, last good {r['s_good_m']:.3f} m) after re-planning the rest of the layer"))
+    return sorted(out, key=lambda e: e[0])
+
+
 def write_layer_log(
     path: str | Path,
     trace: SimTrace,
@@ -292,6 +308,9 @@ def write_layer_log(
             vals = np.column_stack([trace.iterations[upd], trace.barrier[upd]])
             w.plot("/solver", plot_schema("armstone.SolverStats", names), t_ns_all[upd], vals)
 
+        t_first = float(t[0]) if len(t) else 0.0
+        for ns, level, msg in fault_log_entries(trace.meta):
+            w.log(t0 + int(round((ns - t_first) * 1e9)), level, msg)
         status = trace.meta.get("status", "complete")
         text = f"layer {trace.layer}: {status}" + (f": {trace.meta['message']}" if trace.meta.get("message") else "")
         w.log(int(t_ns_all[-1]), 4 if status != "complete" else 2, text)

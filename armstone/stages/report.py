@@ -143,8 +143,10 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
         closeup_layer=cfg.closeup_layer,
         closeup_center_m=tuple(cfg.closeup_center_m) if cfg.closeup_center_m else None,
         disagree_pct=cfg.disagree_pct, bin_s=cfg.bin_s, anomaly_factor=cfg.anomaly_factor)
-    sim_metrics = {a.key: dict(a.metrics) for a in ctx.input_list("simulations")}
-    result = build_report(runs, task_view, upstream, ctx.out.path, settings, cfg.model_dump(mode="json"), sim_metrics)
+    sims = ctx.input_list("simulations")
+    sim_metrics = {a.key: {k: v for k, v in a.metrics.items() if k not in a.timings} for a in sims}
+    result = build_report(runs, task_view, upstream, ctx.out.path, settings, cfg.model_dump(mode="json"), sim_metrics,
+                          {a.key: dict(a.timings) for a in sims})
     rows = measured_rows(runs)
     ctx.out.save_json("report.json", {
         "format": "armstone.report/1",
@@ -160,7 +162,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="4",  # 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
+    version="5",  # 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
     config=ReportConfig,
     run=run,
     inputs={

@@ -70,7 +70,8 @@ def measured_rows(runs: Sequence[RunView]) -> list[MeasuredLayer]:
 def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Sequence[UpstreamView],
                  out: str | Path | Callable[[str], Path], settings: ReportSettings,
                  report_config: Mapping[str, Any],
-                 sim_metrics: Mapping[str, Mapping[str, float]] | None = None) -> ReportResult:
+                 sim_metrics: Mapping[str, Mapping[str, float]] | None = None,
+                 sim_timings: Mapping[str, Mapping[str, float]] | None = None) -> ReportResult:
     """Write ``report.html`` and its PNGs under ``out_dir``.
 
     Parameters
@@ -86,7 +87,9 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     report_config : mapping
         The report's own resolved config, printed in the provenance section.
     sim_metrics : mapping, optional
-        Simulation key -> its metrics (joint-limit hits for the anomalies list).
+        Simulation key -> its metrics (joint-limit hits for the anomalies list, the faults table).
+    sim_timings : mapping, optional
+        Simulation key -> its wall-clock timings (the faults table's re-plan times, on timings.html).
     """
     from armstone.viz.report_anomalies import anomalies_section, find_anomalies
     from armstone.viz.figures_base import base_paths_figure
@@ -131,6 +134,10 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
                        sections.table1_section(comparison, keys, settings.disagree_pct)]
     disagree_html, n_disagree = sections.disagreements_section(comparison, runs, settings.disagree_pct)
     body.append(disagree_html)
+    from armstone.viz.report_faults import fault_rows, faults_section
+
+    faults = fault_rows(runs, sim_metrics or {}, sim_timings)
+    body.append(faults_section(faults))
 
     def figure_block(title: str, start: int, intro: str = "") -> None:
         html = "".join(figure_html(name, c) for name, c in figs[start:])
@@ -196,6 +203,7 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     timings_path.write_text(page(f"{settings.title}: wall-clock times",
                                  ['<p><a href="report.html">Back to the results.</a></p>',
                                   "".join(figure_html(name, c) for name, c in timing_figs),
+                                  faults_section(faults, with_timings=True),
                                   sections.timings_section(runs, upstream)]))
     status = [f.status for f in findings]
     metrics = {
@@ -208,4 +216,7 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
         "paper_disagreements": float(n_disagree),
         "anomalies": float(len(anomalies)),
     }
+    if faults:
+        metrics["fault_layers"] = float(len(faults))
+        metrics["fault_layers_complete"] = float(sum(1 for x in faults if x.get("complete") == 1.0))
     return ReportResult(html=html_path, figures=[p for p, _ in figs], metrics=metrics, timings_html=timings_path)

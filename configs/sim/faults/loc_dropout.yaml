@@ -2,5 +2,5 @@
 events:
   - kind: loc_dropout
     layer: 0
-    t_s: 60
+    t_s: 178
     duration_s: 2     # chosen here: a tracking system losing its markers behind the arm

@@ -3,7 +3,7 @@
 events:
   - kind: loc_jump
     layer: 0
-    t_s: 60
+    t_s: 178
     duration_s: 2
     size_m: 0.05      # the issue's "a jump of several centimetres"
     direction_rad: 0.0

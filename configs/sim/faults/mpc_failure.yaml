@@ -2,5 +2,5 @@
 events:
   - kind: mpc_failure
     layer: 0
-    t_s: 60
+    t_s: 178
     duration_s: 1
