@@ -18,6 +18,10 @@ from armstone.plan.tcpp_settings import TcppSettings
 from armstone.plan.transit import TransitSettings
 from armstone.reach.build import MapSettings
 from armstone.settings import check_settings, setting
+from armstone.sim.fault_detect import DetectionSettings
+from armstone.sim.faults import FaultEvent
+from armstone.sim.recovery import RecoverySettings
+from armstone.stages.faults_config import DetectionConfig, FaultEventConfig, RecoveryConfig
 from armstone.stages.irm import IrmConfig
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
@@ -93,6 +97,9 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (ExternalTrackingSettings, ExternalConfig, set()),
     (SlamSettings, SlamConfig, set()),
     (LocalisationSettings, LocalisationConfig, {"external", "slam"}),
+    (FaultEvent, FaultEventConfig, set()),
+    (DetectionSettings, DetectionConfig, set()),
+    (RecoverySettings, RecoveryConfig, set()),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}

@@ -179,3 +179,18 @@ def test_a_stopped_loop_resumes_from_the_plant_as_it_is(model):
     assert more.meta["status"] == "complete"
     assert more.t_s[0] == tr.t_s[-1]  # the stop tick is where the next segment starts
     assert np.array_equal(more.base_true[0], tr.base_true[-1]) and np.array_equal(more.q[0], tr.q[-1])
+
+
+def test_the_faults_block_checks_its_keys_and_is_off_without_events():
+    from pydantic import ValidationError
+
+    from armstone.stages.faults_config import FaultsConfig, fault_run
+
+    with pytest.raises(ValidationError, match="kind"):
+        FaultsConfig.model_validate({"events": [{"kind": "meteor"}]})
+    with pytest.raises(ValidationError, match="sise_m"):
+        FaultsConfig.model_validate({"events": [{"kind": "loc_jump", "sise_m": 0.05}]})
+    assert fault_run(FaultsConfig()) is None
+    run = fault_run(FaultsConfig.model_validate({"events": [{"kind": "wheel_slip", "t_s": "3 s", "size_m": "5 cm"}],
+                                                 "recovery": {"enabled": False}}))
+    assert run.events[0].t_s == 3.0 and run.events[0].size_m == pytest.approx(0.05) and not run.recovery.enabled
