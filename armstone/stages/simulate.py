@@ -24,6 +24,11 @@ float32 (:data:`armstone.sim.trace.FLOAT32`), and the trace is deflated. A layer
 is a result, not a failure: it stops there, its files hold what it did up to then, its metrics
 say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and report measure
 it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
+Faults (``faults:``, ``configs/sim/faults/*.yaml``; none by default) are injected into their
+layers, detected, and recovered from by re-planning the rest of the layer with the plan's inputs
+(the optional ``irm`` input and the smooth input's ``validity.json``; :mod:`armstone.sim.recovery`);
+a faulted layer's metrics add ``faults``, ``fault_stops``, ``recoveries``, ``detected_after_s``,
+``seam_s_m``, ``ee_before_mm``, ``ee_after_mm`` and ``extruding_outside_region_share``.
 """
 
 from __future__ import annotations

@@ -1,9 +1,11 @@
-# The base held for 8 s (a cable under a wheel) in layer 0 (issue 18). Include under `faults:`.
-# On smoke layer 0 the base crawls at 1.4 mm/s while the arm prints the band, so a stall of
-# seconds leaves it inside its region almost everywhere: at 178 s the region on the trailing side
-# is 1.2 cm wide (regions stage, layer0), and there the stall is felt.
+# The base held for 45 s (a cable caught under a wheel until someone frees it) in layer 0
+# (issue 18). Include under `faults:`. While the arm can still reach, a stalled base is no fault
+# to stop for: the arm makes up for it. On smoke layer 0 the base crawls at 1.4-2.7 mm/s while the
+# arm prints the band, so the reference leaves a stalled base behind by more than its region only
+# after tens of seconds: from 150 s, about 30 s (regions stage, layer0; the region narrows to
+# 1.2 cm on one side near 180 s).
 events:
   - kind: base_stall
     layer: 0
-    t_s: 178
-    duration_s: 8    # chosen here: long enough to fall behind by more than that 1.2 cm
+    t_s: 150
+    duration_s: 45   # chosen here: beyond those 30 s, so the stall is felt
