@@ -12,6 +12,7 @@ import yaml
 from pydantic import BaseModel
 
 from armstone.pipeline.settings_model import derived_from
+from armstone.stages.faults_config import FaultsConfig
 from armstone.stages.irm import IrmConfig
 from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
@@ -80,6 +81,8 @@ def _config_files():
             yield rel, MPCConfig
         elif rel.startswith("sim/localisation/"):
             yield rel, LocalisationConfig
+        elif rel.startswith("sim/faults/"):
+            yield rel, FaultsConfig
         elif rel.startswith("sim/"):
             yield rel, SimulateConfig
         elif rel.startswith("robot/"):
