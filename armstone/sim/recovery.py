@@ -262,10 +262,19 @@ def run_faulted_layer(
             return _cut(tr, len(tr) - 1), str(tr.meta.get("message", ""))
         return tr, None
 
+    span = float(tl.t_s[-1] - tl.t_s[0])
+    shown = [0.0]
+
+    def progress(dt_s: float) -> None:
+        # the first segment reports as it goes; the layer's rest is reported when it is done
+        shown[0] += dt_s
+        on_progress(dt_s)
+
     det = FaultDetector(det_s, tl, fplant, floc, region_frame)
     trace, why = segment(lambda: simulate_print_layer(
         ref, model, fplant, floc, FaultyController(make_controller(ref), faults), mpc_rate_hz=mpc_rate_hz,
-        max_ee_error_m=max_ee_error_m, meta=meta, on_progress=on_progress, timeline=tl, monitor=det, **start))
+        max_ee_error_m=max_ee_error_m, meta=meta, on_progress=progress if on_progress is not None else None,
+        timeline=tl, monitor=det, **start))
     base_meta = {k: v for k, v in trace.meta.items() if k not in ("status", "message")}
     names = trace.barrier_names
     parts.append(trace)
@@ -313,4 +322,6 @@ def run_faulted_layer(
                                                compute_from_solve_time=compute, meta=meta, monitor=det,
                                                resume=(state, est)))
         parts.append(trace)
+    if on_progress is not None and span > shown[0]:
+        on_progress(span - shown[0])
     return result("complete", "")

@@ -352,7 +352,9 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             m = unit.metrics
             ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
                          " (reused from a checkpoint)" if reused else "", m.get("ee_mean_mm", float("nan")),
-                         m.get("ee_max_mm", float("nan")), ", diverged" if m.get("diverged") else "")
+                         m.get("ee_max_mm", float("nan")), (", diverged" if m.get("diverged") else "")
+                         + (f", {m['fault_stops']:.0f} fault stop(s), {m['recoveries']:.0f} recovered"
+                            if m.get("faults") else "") + (", stopped by a fault" if m.get("stopped") else ""))
     return metrics
 
 

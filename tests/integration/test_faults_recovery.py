@@ -71,7 +71,7 @@ stages:
   regions: {{uses: regions, inputs: {{smooth: smooth, task: task, irm: irm, robot: robot}}, config: {ROOT}/configs/tcpp/regions.yaml}}
 """
     sims = (_sim("sim-clean", "      - {log: {mcap: false}}\n")
-            + _sim("sim-faults", f"      - {{include: {work}/faults.yaml, at: faults}}\n      - {{log: {{mcap: false}}}}\n")
+            + _sim("sim-faults", f"      - {{include: {work}/faults.yaml, at: faults}}\n      - {{log: {{robot: false}}}}\n")
             + _sim("sim-norecover", f"      - {{include: {work}/faults.yaml, at: faults}}\n"
                                     "      - {layers: [0], faults: {recovery: {enabled: false}}, log: {mcap: false}}\n"))
     tail = """  eval-faults: {uses: evaluate, inputs: {task: task, simulate: sim-faults, regions: regions, smooth: smooth}}
@@ -138,3 +138,10 @@ def test_the_log_and_the_report_show_the_faults(run):
     assert [r["kind"] for r in tr.meta["recoveries"]] == [f["kind"] for f in tr.meta["faults"]]
     html = (work / ".armstone" / "artifacts" / keys["report"] / "report.html").read_text()
     assert "Faults mid-print" in html and "wheel_slip at 33 s" in html
+    from mcap.reader import make_reader
+
+    with (work / ".armstone" / "artifacts" / keys["sim-faults"] / "layer0" / "log.mcap").open("rb") as f:
+        logs = [m.data for _, _, m in make_reader(f).iter_messages(topics=["/log"])]
+    for i, kind in enumerate(["estop", "loc_dropout", "loc_jump", "mpc_failure", "wheel_slip"]):
+        assert any(f"fault {i}: {kind}".encode() in d for d in logs)
+    assert sum(b"stopped extruding" in d for d in logs) == 5 and sum(b"resumed at s" in d for d in logs) == 5
