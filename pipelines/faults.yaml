@@ -2,7 +2,9 @@
 # recovered by re-planning the rest of the layer from where the robot is, evaluated, and tabled in
 # the report (fault, detected after, re-plan time, seam, EE error before and after, completed).
 # Every stage up to regions is smoke.yaml's (the same keys: shared through the store). The fault
-# files are configs/sim/faults/<kind>.yaml; detection and recovery keep their defaults.
+# files are configs/sim/faults/<kind>.yaml; detection and recovery keep their defaults. Each
+# simulation must have recovered from its fault with no extrusion out of the region, and each
+# evaluation must find the layer complete with at least 99 % of its path covered (issue 18).
 name: faults
 description: each fault kind once on smoke layer 0, detected and recovered (issue 18)
 stages:
@@ -38,6 +40,7 @@ stages:
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {include: configs/sim/faults/base_stall.yaml, at: faults}
       - {layers: [0]}
+    require: ["layer0.recoveries >= 1", "layer0.extruding_outside_region_share == 0"]
   sim-wheel-slip:
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions, irm: irm}
@@ -48,6 +51,7 @@ stages:
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {include: configs/sim/faults/wheel_slip.yaml, at: faults}
       - {layers: [0]}
+    require: ["layer0.recoveries >= 1", "layer0.extruding_outside_region_share == 0"]
   sim-loc-jump:
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions, irm: irm}
@@ -58,6 +62,7 @@ stages:
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {include: configs/sim/faults/loc_jump.yaml, at: faults}
       - {layers: [0]}
+    require: ["layer0.recoveries >= 1", "layer0.extruding_outside_region_share == 0"]
   sim-loc-dropout:
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions, irm: irm}
@@ -68,6 +73,7 @@ stages:
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {include: configs/sim/faults/loc_dropout.yaml, at: faults}
       - {layers: [0]}
+    require: ["layer0.recoveries >= 1", "layer0.extruding_outside_region_share == 0"]
   sim-estop:
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions, irm: irm}
@@ -78,6 +84,7 @@ stages:
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {include: configs/sim/faults/estop.yaml, at: faults}
       - {layers: [0]}
+    require: ["layer0.recoveries >= 1", "layer0.extruding_outside_region_share == 0"]
   sim-mpc-failure:
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions, irm: irm}
@@ -88,24 +95,31 @@ stages:
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {include: configs/sim/faults/mpc_failure.yaml, at: faults}
       - {layers: [0]}
+    require: ["layer0.recoveries >= 1", "layer0.extruding_outside_region_share == 0"]
   eval-base-stall:
     uses: evaluate
     inputs: {task: task, simulate: sim-base-stall, regions: regions, smooth: smooth}
+    require: ["layer0.complete == 1", "layer0.s_covered_share >= 0.99"]
   eval-wheel-slip:
     uses: evaluate
     inputs: {task: task, simulate: sim-wheel-slip, regions: regions, smooth: smooth}
+    require: ["layer0.complete == 1", "layer0.s_covered_share >= 0.99"]
   eval-loc-jump:
     uses: evaluate
     inputs: {task: task, simulate: sim-loc-jump, regions: regions, smooth: smooth}
+    require: ["layer0.complete == 1", "layer0.s_covered_share >= 0.99"]
   eval-loc-dropout:
     uses: evaluate
     inputs: {task: task, simulate: sim-loc-dropout, regions: regions, smooth: smooth}
+    require: ["layer0.complete == 1", "layer0.s_covered_share >= 0.99"]
   eval-estop:
     uses: evaluate
     inputs: {task: task, simulate: sim-estop, regions: regions, smooth: smooth}
+    require: ["layer0.complete == 1", "layer0.s_covered_share >= 0.99"]
   eval-mpc-failure:
     uses: evaluate
     inputs: {task: task, simulate: sim-mpc-failure, regions: regions, smooth: smooth}
+    require: ["layer0.complete == 1", "layer0.s_covered_share >= 0.99"]
   report:
     uses: report
     inputs:

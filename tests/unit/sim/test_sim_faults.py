@@ -194,3 +194,22 @@ def test_the_faults_block_checks_its_keys_and_is_off_without_events():
     run = fault_run(FaultsConfig.model_validate({"events": [{"kind": "wheel_slip", "t_s": "3 s", "size_m": "5 cm"}],
                                                  "recovery": {"enabled": False}}))
     assert run.events[0].t_s == 3.0 and run.events[0].size_m == pytest.approx(0.05) and not run.recovery.enabled
+
+
+def test_the_faults_pipeline_runs_every_kind_once_and_requires_its_recovery():
+    from pathlib import Path
+
+    from armstone.pipeline.spec import load_pipeline
+    from armstone.sim.faults import FAULT_KINDS
+    from armstone.stages import registry
+
+    root = Path(__file__).resolve().parents[3]
+    pipe = load_pipeline(root / "pipelines" / "faults.yaml", registry())
+    sims = {n: s for n, s in pipe.stages.items() if s.kind == "simulate"}
+    kinds = sorted(e.kind for s in sims.values() for e in s.config.faults.events)
+    assert kinds == sorted(FAULT_KINDS)
+    for s in sims.values():
+        assert s.config.layers == [0] and s.config.faults.recovery.enabled and s.inputs["irm"] == "irm"
+        assert len(s.require) == 2  # recovered, and no extrusion out of the region
+    evals = [s for s in pipe.stages.values() if s.kind == "evaluate"]
+    assert len(evals) == len(FAULT_KINDS) and all(len(s.require) == 2 for s in evals)  # complete, covered
