@@ -26,7 +26,9 @@ def fault_metrics(trace: SimTrace) -> dict[str, float]:
     """``faults``, ``fault_stops``, ``recoveries``, and for the first stop ``detected_after_s``,
     ``seam_s_m``, ``ee_before_mm``, ``ee_after_mm`` (mean nozzle error over :data:`EE_WINDOW_S` of
     extrusion before the stop and after printing resumed); ``extruding_outside_region_share``: the
-    share of extruding samples whose true base is outside its region. Empty without ``meta["faults"]``."""
+    share of extruding samples whose true base is outside its region; per event ``i`` (its index in
+    the config) ``fault<i>.detected``, ``fault<i>.detected_after_s`` and ``fault<i>.resumed``. Empty
+    without ``meta["faults"]``."""
     meta = trace.meta
     if "faults" not in meta:
         return {}
@@ -40,6 +42,11 @@ def fault_metrics(trace: SimTrace) -> dict[str, float]:
         "extruding_outside_region_share": float(np.mean(trace.outside_region()[on])) if on.any() else 0.0,
         "detected_after_s": nan, "seam_s_m": nan, "ee_before_mm": nan, "ee_after_mm": nan,
     }
+    for f in meta["faults"]:
+        mine = [r for r in recs if r.get("fault") == f["index"]]
+        out[f"fault{f['index']}.detected"] = float(bool(mine))
+        out[f"fault{f['index']}.detected_after_s"] = float(mine[0]["detected_after_s"]) if mine else nan
+        out[f"fault{f['index']}.resumed"] = float(any(r.get("resumed") for r in mine))
     if recs:
         r = recs[0]
         t_d = float(r["t_detect_s"])

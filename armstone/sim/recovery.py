@@ -7,7 +7,8 @@ the plant, localisation and controller wrapped by :mod:`armstone.sim.faults`):
    solve fails: from that tick nothing is extruded;
 2. *hold*: every command zero until the fault has cleared (the runtime is told: the e-stop is
    released, poses arrive again, the drive answers; in the simulation, the event's end) and
-   ``settle_s`` more;
+   ``settle_s`` more; nothing is tracked, so the trace's references there are the true nozzle
+   and the base estimate themselves;
 3. *re-plan* the rest of the layer from the robot's estimated pose with the plan's own machinery
    (``replanner``, :func:`armstone.plan.replan.replan_rest`): the last well-printed ``s`` (the
    last extruded sample whose nozzle error was within the detector's bound) less ``overlap_m``
@@ -298,6 +299,9 @@ def run_faulted_layer(
         held, _ = segment(lambda: run_layer(ref.layer, fplant, floc, HoldController(names, model.n_joints), hold,
                                             est, state.q, mpc_rate_hz=mpc_rate_hz, max_ee_error_m=max_ee_error_m,
                                             latency=latency, meta=meta, resume=(state, est)))
+        # nothing is tracked while holding: the trace's references are the nozzle and base as they are
+        held.ee_ref[:] = held.ee_true
+        held.base_ref[:] = held.base_est
         parts.append(held)
         state, est = fplant.current_state(), floc.last.copy()
         s_from = max(s_good - rec.overlap_m, float(ref.s_m[0]))
@@ -312,7 +316,7 @@ def run_faulted_layer(
         new_ref, t_print = resume_reference(ref, rest, t0, state.ee[:3], state.ee[3:], est, s_from, rec)
         entry.update({"resumed": True, "s_good_m": s_good, "s_printed_m": s_printed, "s_resume_m": s_from,
                       "seam_xyz_m": [float(np.interp(s_from, ref.s_m, ref.xyz_m[:, j])) for j in range(3)],
-                      "t_resume_s": t_print, "start_moved_m": float(rest.stats.get("start_moved_m", 0.0)),
+                      "t_blend_s": t0, "t_resume_s": t_print, "start_moved_m": float(rest.stats.get("start_moved_m", 0.0)),
                       "replan_nodes": float(rest.stats.get("nodes", 0.0))})
         tl = new_ref.timeline(dt)
         det = FaultDetector(det_s, tl, fplant, floc, region_frame)

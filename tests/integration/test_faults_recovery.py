@@ -18,6 +18,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -105,6 +106,9 @@ def test_every_fault_is_detected_and_the_layer_completes_with_recovery(run):
     assert ev["layer0.complete"] == 1.0 and ev["layer0.s_covered_share"] >= 0.99
     assert sim["layer0.extruding_outside_region_share"] == 0.0
     assert 0.0 <= sim["layer0.detected_after_s"] < 0.5 and sim["layer0.seam_s_m"] > 0.0
+    for i in range(5):
+        assert sim[f"layer0.fault{i}.detected"] == 1.0 and sim[f"layer0.fault{i}.resumed"] == 1.0
+        assert 0.0 <= sim[f"layer0.fault{i}.detected_after_s"] < 1.0
     assert sim["layer0.replan_time_max_s"] < 2.0  # wall-clock, but the bound with room on 2 cores
     assert m["report"]["fault_layers"] == 2 and m["report"]["fault_layers_complete"] == 1
 
@@ -136,6 +140,18 @@ def test_the_log_and_the_report_show_the_faults(run):
     tr = SimTrace.load_layer(work / ".armstone" / "artifacts" / keys["sim-faults"], 0)
     assert [f["kind"] for f in tr.meta["faults"]] == ["estop", "loc_dropout", "loc_jump", "mpc_failure", "wheel_slip"]
     assert [r["kind"] for r in tr.meta["recoveries"]] == [f["kind"] for f in tr.meta["faults"]]
+    dt = tr.meta["dt_s"]
+    for r in tr.meta["recoveries"]:
+        # the blend starts where the robot is: no jump in either reference
+        k = int(np.argmin(np.abs(tr.t_s - r["t_blend_s"])))
+        assert np.linalg.norm(tr.ee_ref[k, :3] - tr.ee_true[k, :3]) < 1e-4
+        assert np.abs(tr.base_ref[k] - tr.base_est[k]).max() < 1e-4
+        end = int(np.searchsorted(tr.t_s, r["t_resume_s"] + 1.0))
+        steps = np.linalg.norm(np.diff(tr.ee_ref[k:end, :3], axis=0), axis=1)
+        assert steps.max() < 0.03 * dt * 1.5  # the blend and the resumed print: never faster than the print speed
+        held = (tr.t_s >= r["t_detect_s"]) & (tr.t_s < r["t_blend_s"] - 1e-9)
+        assert np.array_equal(tr.ee_ref[held], tr.ee_true[held])  # holding: nothing tracked
+        assert not tr.extruding[(tr.t_s >= r["t_detect_s"]) & (tr.t_s < r["t_resume_s"] - 1e-9)].any()
     html = (work / ".armstone" / "artifacts" / keys["report"] / "report.html").read_text()
     assert "Faults mid-print" in html and "wheel_slip at 33 s" in html
     from mcap.reader import make_reader
