@@ -24,6 +24,11 @@ float32 (:data:`armstone.sim.trace.FLOAT32`), and the trace is deflated. A layer
 is a result, not a failure: it stops there, its files hold what it did up to then, its metrics
 say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and report measure
 it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
+Faults (``faults:``, ``configs/sim/faults/*.yaml``; none by default) are injected into their
+layers, detected, and recovered from by re-planning the rest of the layer with the plan's inputs
+(the optional ``irm`` input and the smooth input's ``validity.json``; :mod:`armstone.sim.recovery`);
+a faulted layer's metrics add ``faults``, ``fault_stops``, ``recoveries``, ``detected_after_s``,
+``seam_s_m``, ``ee_before_mm``, ``ee_after_mm`` and ``extruding_outside_region_share``.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from armstone.sim.plant_settings import (ArmSag, BreakawayFriction, DriveLag, Dr
                                          ServoParams, WheelSlip)
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
+from armstone.stages.faults_config import FaultsConfig
 from armstone.stages.mpc_config import MPCConfig
 
 if TYPE_CHECKING:  # the layer's run loads when the stage runs, not with its config
@@ -151,6 +157,7 @@ class SimulateConfig(StageConfig):
     localisation: LocalisationConfig = LocalisationConfig()
     delay: DelayConfig = DelayConfig()
     log: LogConfig = LogConfig()
+    faults: FaultsConfig = FaultsConfig()
 
 
 def _layer_reference(task, smooth, regions, L: int):
@@ -285,6 +292,13 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                              f"two_sided", key="mpc.region_form")
     start_branch = _start_branch(cfg, model, ctx.input("smooth")) if cfg.q_start is None else None
     run_settings = _run_settings(cfg, start_branch)
+    if cfg.faults.events:
+        from dataclasses import replace
+
+        from armstone.stages.faults_config import fault_run, replan_source
+
+        run_settings = replace(run_settings, faults=fault_run(cfg.faults),
+                               replan=replan_source(cfg.faults, ctx, cfg.seed, layers))
     beads: dict[int, DepositedBead] = {}
     metrics: dict[str, float] = {}
     # One timeline for the run: each layer starts a tick after the previous one's last sample.
@@ -345,7 +359,9 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             m = unit.metrics
             ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
                          " (reused from a checkpoint)" if reused else "", m.get("ee_mean_mm", float("nan")),
-                         m.get("ee_max_mm", float("nan")), ", diverged" if m.get("diverged") else "")
+                         m.get("ee_max_mm", float("nan")), (", diverged" if m.get("diverged") else "")
+                         + (f", {m['fault_stops']:.0f} fault stop(s), {m['recoveries']:.0f} recovered"
+                            if m.get("faults") else "") + (", stopped by a fault" if m.get("stopped") else ""))
     return metrics
 
 
@@ -367,7 +383,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="7",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="8",  # 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={
@@ -375,6 +391,7 @@ STAGE = StageDef(
         "robot": InputSpec("robot", doc="the assembled robot (robot.json)"),
         "smooth": InputSpec("smooth", doc="the base reference per layer (layer<L>/reference.npz)"),
         "regions": InputSpec("regions", optional=True, doc="feasible regions per layer (layer<L>/regions.npz); barrier and hybrid modes need them"),
+        "irm": InputSpec("irm", optional=True, doc="the reachability map (rm.npz): a recovery from a fault (faults:) re-plans the rest of the layer with it"),
     },
     doc=__doc__,
 )

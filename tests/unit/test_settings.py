@@ -18,6 +18,8 @@ from armstone.plan.tcpp_settings import TcppSettings
 from armstone.plan.transit_settings import TransitSettings
 from armstone.reach.map_settings import MapSettings
 from armstone.settings import check_settings, setting
+from armstone.sim.fault_settings import DetectionSettings, FaultEvent, RecoverySettings
+from armstone.stages.faults_config import DetectionConfig, FaultEventConfig, RecoveryConfig
 from armstone.stages.irm import IrmConfig
 from armstone.sim.plant_settings import ArmSag, BreakawayFriction, JitterParams, ServoParams, WheelSlip
 from armstone.stages.mpc_config import MPCConfig
@@ -91,6 +93,9 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (ExternalTrackingSettings, ExternalConfig, set()),
     (SlamSettings, SlamConfig, set()),
     (LocalisationSettings, LocalisationConfig, {"external", "slam"}),
+    (FaultEvent, FaultEventConfig, set()),
+    (DetectionSettings, DetectionConfig, set()),
+    (RecoverySettings, RecoveryConfig, set()),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:
     domain = {f.name: f for f in dataclasses.fields(cls) if f.name not in excluded}
