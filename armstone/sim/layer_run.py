@@ -128,12 +128,14 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s).
 
     The printed volume is the beads of ``earlier`` (every layer below, printed or planned) and this
-    layer's; the base footprint's contacts with it are checked at ``contact_rate_hz``.
+    layer's; the base footprint's contacts with it, and the arm's links' clearance to it
+    (:mod:`armstone.sim.print_clearance`; the nozzle tip's at every tick), are checked at ``contact_rate_hz``.
     """
     from armstone.robot.branches import branch_classes
     from armstone.robot.kinematics import ArmKinematics
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
+    from armstone.sim.print_clearance import layer_clearance
     from armstone.sim.timeline import rate_ticks
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
@@ -144,6 +146,7 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     contacts = footprint_contacts(volume, trace.base_true[idx], ref.layer * ORDER_STRIDE + trace.s_m[idx],
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
+    m |= layer_clearance(trace, model, volume, contact_rate_hz)
     m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(file_timings)

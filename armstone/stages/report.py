@@ -160,7 +160,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="4",  # 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
+    version="5",  # 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19); 5: clearance to the print section and penetration anomalies (issue 17)
     config=ReportConfig,
     run=run,
     inputs={

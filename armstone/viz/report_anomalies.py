@@ -3,7 +3,8 @@
 :func:`find_anomalies` compares each layer of a run with the run's other layers: a layer whose
 base deviation or end-effector error is more than ``factor`` times the median of the others (and
 above a floor that keeps millimetre noise quiet) is listed, as is any joint-limit hit the
-simulation counted, any time outside the feasible region, and any layer that diverged.
+simulation counted, any penetration of the nozzle or a link into the print, any time outside the
+feasible region, and any layer that diverged.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ COMPARED = (
 class Anomaly:
     run: str
     layer: int  # as the paper numbers it, from 1
-    kind: str  # "outlier" | "joint limit" | "region" | "diverged"
+    kind: str  # "outlier" | "joint limit" | "penetration" | "region" | "diverged"
     text: str
 
 
@@ -68,6 +69,10 @@ def find_anomalies(runs: Sequence[RunView], sim_metrics: Mapping[str, Mapping[st
             hits = sim_metrics.get(lv.sim_key or "", {}).get(f"layer{lv.index}.joint_limit_hits", 0.0)
             if hits and np.isfinite(hits) and hits > 0:
                 out.append(Anomaly(r.label, lv.number, "joint limit", f"{int(hits)} joint-limit hit(s) in the simulation"))
+            deep = sim_metrics.get(lv.sim_key or "", {}).get(f"layer{lv.index}.print_penetration_max_mm", 0.0)
+            if deep and np.isfinite(deep) and deep > 0:
+                out.append(Anomaly(r.label, lv.number, "penetration",
+                                   f"the nozzle or a link entered the printed structure, up to {deep:.2f} mm deep"))
             share = m.get("region_outside_share")
             if share is not None and np.isfinite(share) and share > 0:
                 excess = m.get("region_excess_max_xy_m")
@@ -82,7 +87,7 @@ def anomalies_section(anomalies: Sequence[Anomaly], factor: float) -> str:
     from armstone.viz.report_html import esc
 
     rule = (f"a layer's base deviation or EE error above {factor:g}x the median of its run's other layers, any "
-            "joint-limit hit, any time outside the feasible region, any divergence")
+            "joint-limit hit, any penetration of the print, any time outside the feasible region, any divergence")
     if not anomalies:
         return f'<h2>Anomalies</h2><p class="ok">None found ({esc(rule)}).</p>'
     items = "".join(f"<li><b>{esc(a.run)}, layer {a.layer}</b> ({esc(a.kind)}): {esc(a.text)}</li>" for a in anomalies)

@@ -86,9 +86,11 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     report_config : mapping
         The report's own resolved config, printed in the provenance section.
     sim_metrics : mapping, optional
-        Simulation key -> its metrics (joint-limit hits for the anomalies list).
+        Simulation key -> its metrics (joint-limit hits and penetration for the anomalies list, the
+        clearance and bead-width section).
     """
     from armstone.viz.report_anomalies import anomalies_section, find_anomalies
+    from armstone.viz.report_print_checks import print_checks_section
     from armstone.viz.figures_base import base_paths_figure
     from armstone.viz.figures_closeup import closeup_figure
     from armstone.viz.figures_localisation import ee_error_figure
@@ -189,6 +191,7 @@ def build_report(runs: Sequence[RunView], task: TaskView | None, upstream: Seque
     figure_block("Planning and solve times", n, sections.timings_note())
 
     body.append(sections.metrics_section(runs))
+    body.append(print_checks_section(runs, sim_metrics or {}))
     body.append(sections.provenance_section(runs, task, upstream, report_config))
     html_path = path_for("report.html")
     html_path.write_text(page(settings.title, body))

@@ -55,3 +55,21 @@ def test_joint_limits_regions_and_divergence(run):
     assert "EE error 0.2 m" in got[(1, "diverged")]
     html = anomalies_section(find_anomalies([r], sim, 2.0), 2.0)
     assert html.count("<li>") == 3
+
+
+def test_penetration_of_the_print_is_listed_and_tabled(run):
+    from armstone.viz.report_print_checks import print_checks_section
+
+    r = _with(run, 0)
+    lv = r.layers[1]
+    key = f"layer{lv.index}."
+    sim = {lv.sim_key: {key + "print_clearance_min_mm": -1.25, key + "print_penetration_max_mm": 1.25,
+                        key + "print_penetration_share": 0.02, key + "print_clearance_nozzle_min_mm": -1.25,
+                        key + "print_clearance_links_min_mm": 50.0}}
+    (a,) = find_anomalies([r], sim, 2.0)
+    assert (a.layer, a.kind) == (2, "penetration") and "1.25 mm deep" in a.text
+    clear = {lv.sim_key: {key + "print_penetration_max_mm": 0.0}}
+    assert find_anomalies([r], clear, 2.0) == []
+    html = print_checks_section([r], sim)
+    assert "Clearance to the print" in html and "-1.25" in html and "Bead width" not in html
+    assert print_checks_section([r], {}) == ""  # a simulation that did not measure it: no section

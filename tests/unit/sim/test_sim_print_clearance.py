@@ -1,0 +1,74 @@
+"""Clearance of the nozzle and links to the printed structure (armstone.sim.print_clearance)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from armstone.sim.bead import DepositedBead
+from armstone.sim.print_clearance import bead_cells, link_balls, signed_clearance
+from armstone.task.layer import ORDER_STRIDE
+from armstone.task.volume import PrintedVolume
+
+W, H = 0.006, 0.006
+
+
+def _line(layer, x, y0, y1, n=200):
+    y = np.linspace(y0, y1, n)
+    xyz = np.column_stack([np.full(n, x), y, np.full(n, (layer + 1) * H + 0.01)])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
+    return DepositedBead(layer, s / 0.03, xyz, s, np.ones(n, bool))
+
+
+def _cells(*beads):
+    return bead_cells(PrintedVolume.from_beads([b.volume_input() for b in beads], W, H))
+
+
+def test_signed_distance_to_a_bead_matches_its_box_geometry():
+    cells = _cells(_line(0, 0.0, -0.5, 0.5))  # bead from z = 0 to 6 mm, |x| <= 3 mm
+    rng = np.random.default_rng(0)
+    later = np.full(1, 2 * ORDER_STRIDE)
+    # above the middle: the vertical gap; beside it: the horizontal gap; inside: minus the depth
+    z = rng.uniform(0.007, 0.04, 20)
+    d = signed_clearance(cells, np.column_stack([np.zeros(20), np.zeros(20), z]), 0.0, later)
+    np.testing.assert_allclose(d, z - H, atol=1e-9)
+    x = rng.uniform(0.004, 0.04, 20)
+    d = signed_clearance(cells, np.column_stack([x, np.zeros(20), np.full(20, 0.003)]), 0.0, later)
+    np.testing.assert_allclose(d, x - W / 2, atol=1e-9)
+    depth = rng.uniform(0.0002, 0.0029, 20)
+    d = signed_clearance(cells, np.column_stack([np.zeros(20), np.zeros(20), H - depth]), 0.0, later)
+    np.testing.assert_allclose(d, -depth, atol=1e-9)
+    # a ball: its radius off; far away: the cap
+    d = signed_clearance(cells, np.array([[0.0, 0.0, 0.02], [1.0, 1.0, 0.0]]), np.array([0.004, 0.0]),
+                         np.full(2, 2 * ORDER_STRIDE), cap_m=0.05)
+    np.testing.assert_allclose(d, [0.02 - H - 0.004, 0.05], atol=1e-9)
+
+
+def test_only_material_printed_before_counts():
+    cells = _cells(_line(1, 0.0, -0.5, 0.5))  # layer 1: z 6 .. 12 mm, laid over s = 0 .. 1 m
+    p = np.array([[0.0, 0.4, 0.009]])  # inside the bead at s ~ 0.9 m
+    assert signed_clearance(cells, p, 0.0, np.array([ORDER_STRIDE + 0.5]))[0] > 0.01
+    assert signed_clearance(cells, p, 0.0, np.array([ORDER_STRIDE + 0.95]))[0] == pytest.approx(-0.003, abs=1e-6)
+
+
+def test_cells_follow_only_extruded_stretches():
+    b = _line(0, 0.0, -0.5, 0.5)
+    b.extruding[100:] = False  # the second half is a travel move
+    cells = _cells(b)
+    assert cells.xy_end[:, 1].max() == pytest.approx(b.xyz_m[100, 1], abs=1e-12)  # extruding[99]: 99 -> 100
+    assert np.max(np.linalg.norm(cells.xy_end - cells.xy, axis=1)) <= 0.001 + 1e-12
+    np.testing.assert_allclose(cells.xy[1:], cells.xy_end[:-1], atol=1e-12)  # one unbroken stretch
+
+
+def test_link_balls_stay_inside_their_capsules():
+    class Caps:
+        link = ["a", "b", "n"]
+        frame = np.array([0, 1, 6])
+        a = np.array([[0.0, 0, 0], [0, 0, 0], [0, 0, 0]])
+        b = np.array([[0.1, 0, 0], [0, 0, 0], [0, 0, 0.1]])
+        radius = np.array([0.04, 0.02, 0.03])
+
+    cap, frac, rad = link_balls(Caps, exclude_frames=(6,))
+    assert set(cap.tolist()) == {0, 1}
+    assert np.all(np.diff(frac[cap == 0]) <= 0.5 * 0.04 / 0.1 + 1e-12)
+    assert frac[cap == 0][0] == 0.0 and frac[cap == 0][-1] == 1.0
