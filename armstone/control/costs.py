@@ -10,6 +10,8 @@ intervals ``0..N-1``::
     B_q   = sum_j B(q_j - q_lo_j) + B(q_hi_j - q_j)              (joint position limits, Eq. 4)
     B_qd  = sum_j B(qd_max_j - qd_j) + B(qd_j + qd_max_j)         (joint velocity limits, Eq. 4)
     u^T R u
+    B_c   = f(p_z - H(p_x, p_y) - c)                             (clearance to the print, clipped Eq. 4;
+                                                                  armstone.control.print_clearance)
 
 Least-squares terms are linearised (Gauss-Newton: Hessian ``2 J^T Q J``); barrier terms of a
 linear margin have their exact Hessian ``B''(z) (dz)^2``.
@@ -33,11 +35,13 @@ import numpy as np
 
 from armstone.control.barrier import relaxed_log_barrier, relaxed_log_barrier_value
 from armstone.control.orientation_error import nozzle_frame_quat_error
+from armstone.control.print_clearance import PrintHeightMap, clearance_terms
 from armstone.control.reference import ReferenceSample
 from armstone.control.settings import MPCSettings, RobotLimits
 
-TERMS = ("ee_position", "ee_orientation", "base_tracking", "base_region", "joint_position", "joint_velocity", "input")
-_TERM_ORDER = TERMS  # the order _run sums them in: five state terms, then two input terms
+TERMS = ("ee_position", "ee_orientation", "base_tracking", "base_region", "joint_position", "joint_velocity", "input",
+         "print_clearance")
+_TERM_ORDER = TERMS  # the order _run sums them in: five state terms, two input terms, the print clearance (a state term)
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -105,10 +109,15 @@ class WholeBodyCost:
         (:class:`armstone.robot.kinematics.WholeBodyKinematics`).
     limits : RobotLimits
     settings : MPCSettings
+    print_heights : PrintHeightMap, optional
+        The printed structure; the clearance term is on when it is given and
+        ``settings.print_clearance`` is set.
     """
 
-    def __init__(self, kinematics, limits: RobotLimits, settings: MPCSettings) -> None:
+    def __init__(self, kinematics, limits: RobotLimits, settings: MPCSettings,
+                 print_heights: PrintHeightMap | None = None) -> None:
         self.kin = kinematics
+        self.heights = print_heights if settings.print_clearance else None
         self.limits = limits
         self.s = settings
         n = limits.n_joints
@@ -183,8 +192,10 @@ class WholeBodyCost:
         base = _c(ref.base_xyyaw) if (quadratic or regions) else zeros
         r_lo = _c(ref.regions_r_minus) if regions else zeros
         r_hi = _c(ref.regions_r_plus) if regions else zeros
+        T = _c(T)
+        J = _c(J) if model else None
         sums, ee_err, tilt, n0, Q, g, R, r = self._kernel(
-            _c(X), _c(U), _c(dts), _c(T), _c(J) if model else np.zeros((1, 6, self.nx)), _c(ref.ee_xyz_m), _c(ref.ee_R),
+            _c(X), _c(U), _c(dts), T, J if model else np.zeros((1, 6, self.nx)), _c(ref.ee_xyz_m), _c(ref.ee_R),
             base, r_lo, r_hi, self.w_res, self.w_base, self.r_diag, _c(lim.q_lower), _c(lim.q_upper), _c(lim.qd_max),
             float(s.barrier_mu), float(s.barrier_delta), float(s.region_sigma), bool(quadratic), bool(regions),
             s.region_form == "abs", ref.region_frame == "reference", bool(model))
@@ -193,7 +204,16 @@ class WholeBodyCost:
             node0["base_region"], node0["base_region_margin"] = float(n0[0]), float(n0[1])
         node0["joint_position"], node0["joint_position_margin_rad"] = float(n0[2]), float(n0[3])
         node0["joint_velocity"], node0["joint_velocity_margin_radps"] = float(n0[4]), float(n0[5])
-        terms = sums.tolist()
+        terms = sums.tolist() + [0.0]
+        hm = self.heights
+        if hm is not None:
+            from armstone.control.kernels import print_clearance_terms
+
+            terms[7], node0["print_clearance"], node0["print_clearance_margin_m"] = print_clearance_terms(
+                T, J if model else np.zeros((1, 6, self.nx)), _c(dts), hm.heights, float(hm.origin_xy[0]),
+                float(hm.origin_xy[1]), 1.0 / hm.cell_m, float(s.print_clearance_m),
+                float(s.print_clearance_activation_m), float(s.print_clearance_mu), float(s.barrier_delta),
+                bool(model), g, Q)
         ev = CostEval(total=float(sum(terms)), terms=dict(zip(_TERM_ORDER, terms)), ee_error_m=ee_err,
                       ee_tilt_error=tilt, node0=node0)
         if not model:
@@ -270,7 +290,11 @@ class WholeBodyCost:
         input_c = np.empty((N, 2))
         input_c[:, 0] = Bz[:-1, v0:].sum(axis=1)
         input_c[:, 1] = (U * U) @ self.r_diag
-        sums = np.concatenate([dts @ state_c[1:], dts @ input_c]).tolist()
+        sums = np.concatenate([dts @ state_c[1:], dts @ input_c]).tolist() + [0.0]
+        if self.heights is not None:
+            sums[7], node0["print_clearance"], node0["print_clearance_margin_m"] = clearance_terms(
+                T, J, dts, self.heights, s.print_clearance_m, s.print_clearance_activation_m, s.print_clearance_mu,
+                delta, g if model else None, Q if model else None)
         node0["joint_position"] = float(state_c[0, 4])
         node0["joint_position_margin_rad"] = float(Z[0, :nz_q].min())
         node0["joint_velocity"] = float(input_c[0, 0])

@@ -635,6 +635,54 @@ def cost_model(X, U, dts, T, J, ee_xyz, ee_R, base_ref, r_minus, r_plus, w_res, 
     return sums, ee_err, tilt, node0, Q, g, R, r
 
 
+@njit(cache=True)
+def print_clearance_terms(T, J, dts, heights, x0, y0, inv_cell, clearance, activation, mu, delta, model, g, Q):
+    """:func:`armstone.control.print_clearance.clearance_terms` in one pass: the term's total, its
+    value at node 0 and the nozzle's height above the print there; ``g``, ``Q`` updated in place
+    when ``model``."""
+    N = dts.shape[0]
+    nx = J.shape[2]
+    gx, gy = heights.shape
+    Ba, dBa = -mu * math.log(activation), -mu / activation
+    total, f0, above0 = 0.0, 0.0, 0.0
+    dz = np.empty(nx)
+    for k in range(N + 1):
+        px, py, pz = T[k, 0, 3], T[k, 1, 3], T[k, 2, 3]
+        rx, ry = (px - x0) * inv_cell, (py - y0) * inv_cell
+        fx, fy = min(max(rx, 0.0), gx - 1.0), min(max(ry, 0.0), gy - 1.0)
+        i, j = min(int(fx), gx - 2), min(int(fy), gy - 2)
+        tx, ty = fx - i, fy - j
+        h00, h10, h01, h11 = heights[i, j], heights[i + 1, j], heights[i, j + 1], heights[i + 1, j + 1]
+        h = (1 - tx) * ((1 - ty) * h00 + ty * h01) + tx * ((1 - ty) * h10 + ty * h11)
+        above = pz - h
+        z = above - clearance
+        if k == 0:
+            above0 = above
+        if z >= activation:
+            continue
+        B, dB, ddB = _barrier(z, mu, delta)
+        f = B - Ba - dBa * (z - activation)
+        if k == 0:
+            f0 = f
+            continue
+        dt = dts[k - 1]
+        total += dt * f
+        if not model:
+            continue
+        hx = ((1 - ty) * (h10 - h00) + ty * (h11 - h01)) * inv_cell if 0.0 < rx < gx - 1.0 else 0.0
+        hy = ((1 - tx) * (h01 - h00) + tx * (h11 - h10)) * inv_cell if 0.0 < ry < gy - 1.0 else 0.0
+        for a in range(nx):
+            dz[a] = J[k, 2, a] - hx * J[k, 0, a] - hy * J[k, 1, a]
+        w1, w2 = dt * (dB - dBa), dt * ddB
+        row = k - 1
+        for a in range(nx):
+            g[row, a] += w1 * dz[a]
+            if dz[a] != 0.0:
+                for b in range(nx):
+                    Q[row, a, b] += w2 * dz[a] * dz[b]
+    return total, f0, above0
+
+
 def warm_up() -> float:
     """Compile (or load from the cache) every kernel on tiny inputs; the seconds it took."""
     t0 = time.perf_counter()
@@ -656,6 +704,9 @@ def warm_up() -> float:
     for flags in ((True, True, False, False, True), (False, False, False, False, False), (True, True, True, True, True)):
         cost_model(X, U, dts, T, Jz, b, T[:, :3, :3].copy(), b, b + 1.0, b + 1.0, np.ones(6), np.ones(3), np.ones(nx),
                    -np.ones(n), np.ones(n), np.ones(n), 0.005, 1e-4, 25.0, *flags)
+    for model in (True, False):
+        print_clearance_terms(T, Jz, dts, np.zeros((3, 3)), 0.0, 0.0, 200.0, 0.004, 0.003, 0.005, 1e-4, model,
+                              np.zeros((N, nx)), np.zeros((N, nx, nx)))
     return time.perf_counter() - t0
 
 

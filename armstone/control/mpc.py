@@ -47,9 +47,11 @@ class WholeBodyMPC:
     limits : RobotLimits
         Joint ranges and speeds (barriers) and the input bounds the policy clips to.
     settings : MPCSettings
+    print_heights : armstone.control.print_clearance.PrintHeightMap, optional
+        The printed structure the nozzle keeps clear of (``settings.print_clearance``); none: no such term.
     """
 
-    def __init__(self, kinematics, limits: RobotLimits, settings: MPCSettings) -> None:
+    def __init__(self, kinematics, limits: RobotLimits, settings: MPCSettings, print_heights=None) -> None:
         self.limits = limits
         self.settings = settings
         self._rollout, self._linearize = rollout, linearize
@@ -65,7 +67,7 @@ class WholeBodyMPC:
                 kinematics = kernels.CompiledKinematics(kinematics)
             self._rollout, self._linearize = kernels.rollout, kernels.linearize
         self.kin = kinematics
-        self.cost = WholeBodyCost(kinematics, limits, settings)
+        self.cost = WholeBodyCost(kinematics, limits, settings, print_heights)
         self.nx = 3 + limits.n_joints
         self.dts = settings.interval_lengths()
         self._offsets = np.concatenate([[0.0], np.cumsum(self.dts)])

@@ -132,6 +132,42 @@ class MPCSettings:
         "as if they were current (chosen here: predict; without it the loop diverges at about 60 ms, "
         "sweeps/latency.yaml)",
     )
+    print_clearance: bool = setting(
+        True,
+        doc="keep the nozzle tip print_clearance_m above the printed structure (the layers up to the one being "
+        "printed, as the printed-volume model lays them) by a relaxed barrier, armstone.control.print_clearance "
+        "(issue 17: the paper's layer 4 shows the robot digging into the print, Sec. VI-A)",
+    )
+    print_clearance_m: float = setting(
+        0.006,
+        unit="m",
+        ge=0,
+        doc="clearance the barrier keeps between the nozzle tip and the print's top, m (chosen here: what the "
+        "MPC's kinematic model does not see of the true nozzle: the arm's sag at full stretch, about 4 mm "
+        "(paper Sec. V; armstone.sim.arm_errors.ArmSag), and the xArm's jitter, up to about 2 mm; on "
+        "pipelines/smoke.yaml the true nozzle came 5.6 mm below its path at worst, 10 mm lift, 4.36 mm least clearance)",
+    )
+    print_clearance_activation_m: float = setting(
+        0.003,
+        unit="m",
+        gt=0,
+        doc="the barrier acts only within this distance above print_clearance_m, m (chosen here: with the "
+        "paper's 1 cm lift a nozzle on its path has 10 - 6 = 4 mm of margin, so tracking is left alone until "
+        "the plan dips 1 mm below the path)",
+    )
+    print_clearance_mu: float = setting(
+        5e-3,
+        gt=0,
+        doc="mu of the clearance barrier (Eq. 4's family; chosen here: the paper's mu of the joint limits, "
+        "Sec. III-B; with Q_ee = 250 a plan holds about 1.3 mm of margin against a path 3 mm inside the clearance)",
+    )
+    print_height_cell_m: float = setting(
+        0.005,
+        unit="m",
+        gt=0,
+        doc="cell of the print's height map, m (chosen here: below the 6 mm bead, so the map's bilinear ramp at "
+        "a bead's edge is one cell wide)",
+    )
 
     def __post_init__(self) -> None:
         check_settings(self)
@@ -145,6 +181,9 @@ class MPCSettings:
                               ("delay_compensation", DelayCompensation)):
             if getattr(self, name) not in get_args(allowed):
                 raise ValueError(f"unknown {name} {getattr(self, name)!r}: one of {', '.join(get_args(allowed))}")
+        if self.print_clearance_activation_m <= self.barrier_delta:
+            raise ValueError(f"print_clearance_activation_m = {self.print_clearance_activation_m} m must exceed "
+                             f"barrier_delta = {self.barrier_delta} (the clipped barrier hands over on its log branch)")
         if self.base_weights is not None and len(self.base_weights) != 3:
             raise ValueError("base_weights has three entries (x, y, yaw)")
 

@@ -24,6 +24,8 @@ BARRIER_NAMES: tuple[str, ...] = (
     "joint_position_margin_rad",
     "joint_velocity_margin_radps",
     "base_region_margin",
+    "print_clearance",
+    "print_clearance_margin_m",
 )
 
 
@@ -96,6 +98,7 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
     settings : armstone.control.settings.MPCSettings
         ``settings.delay_compensation`` chooses whether the delays are compensated.
     ref : armstone.sim.session.LayerReference
+        Its ``print_heights`` (or None) is the printed structure the MPC's clearance term keeps off.
     region_frame : {"world", "reference"}
         Frame of the regions' x and y bounds.
     latency : armstone.control.delay.LoopLatency, optional
@@ -110,7 +113,8 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
     from armstone.control.settings import RobotLimits
     from armstone.robot.kinematics import WholeBodyKinematics
 
-    mpc = WholeBodyMPC(WholeBodyKinematics.from_model(model), RobotLimits.from_model(model), settings)
+    mpc = WholeBodyMPC(WholeBodyKinematics.from_model(model), RobotLimits.from_model(model), settings,
+                       print_heights=ref.print_heights)
     reference = MPCReference.from_arrays(
         ref.t_s, ref.xyz_m, ref.quat_wxyz, ref.base_t_s, ref.base_xyyaw, ref.region_t_s,
         region_frame=region_frame, regions_r_minus=ref.region_r_minus, regions_r_plus=ref.region_r_plus,

@@ -45,6 +45,9 @@ class LayerReference:
     region_t_s : ndarray, shape (k,) or None
     region_r_minus, region_r_plus : ndarray, shape (k, 3) or None
         Feasible-region bounds below and above the base reference (m, m, rad).
+    print_heights : armstone.control.print_clearance.PrintHeightMap or None
+        The printed structure up to this layer, for the MPC's clearance term
+        (:func:`armstone.sim.print_heights.print_height_map`); None: the MPC does not see the print.
     """
 
     layer: int
@@ -58,6 +61,7 @@ class LayerReference:
     region_t_s: np.ndarray | None = None
     region_r_minus: np.ndarray | None = None
     region_r_plus: np.ndarray | None = None
+    print_heights: Any = None
 
     def timeline(self, dt_s: float) -> LayerTimeline:
         """The references at the ticks ``0, dt, ..`` up to the layer's last sample."""

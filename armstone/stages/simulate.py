@@ -270,6 +270,13 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
         raise InputError(f"mpc mode {settings.mode!r} needs feasible regions: wire a 'regions' input",
                          key="mpc")
     refs = {L: _layer_reference(task, ctx.input("smooth"), regions, L) for L in layers}
+    if settings.print_clearance:
+        from dataclasses import replace
+
+        from armstone.sim.print_heights import print_height_map
+
+        refs = {L: replace(r, print_heights=print_height_map(task, L, settings.print_height_cell_m))
+                for L, r in refs.items()}
     if settings.uses_base_regions and settings.region_form == "abs":
         lopsided = [L for L, r in refs.items() if not np.array_equal(r.region_r_minus, r.region_r_plus)]
         if lopsided:
@@ -360,7 +367,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="8",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated; 8: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm, issue 17)
+    version="8",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated; 8: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), and the MPC's clearance term (mpc.print_clearance) (issue 17)
     config=SimulateConfig,
     run=run,
     inputs={

@@ -4,6 +4,8 @@
 # contact and RI at or above the 0.4 bound; the controller's EE and ICP errors may not grow by more
 # than 15-25 %; the task and map are deterministic. Update values only deliberately:
 #   armstone metrics baseline smoke --write tests/baselines/smoke.yaml
+# (that command writes every metric of the run with default tolerances: copy the values it writes
+# into this curated file, as issue 17 did for the EE and ICP values its clearance term moved.)
 pipeline: smoke
 metrics:
   task.layers:
@@ -72,12 +74,15 @@ metrics:
   simulate.layer0.base_contact_share:
     value: 0.0
     direction: lower
+  simulate.layer0.print_penetration_max_mm:     # the nozzle and links stay out of the print (issue 17)
+    value: 0.0
+    direction: lower
   simulate.layer0.ee_mean_mm:
-    value: 2.919994
+    value: 2.924883
     direction: lower
     rel_tolerance: 0.15
   simulate.layer0.ee_max_mm:
-    value: 6.346397
+    value: 6.347211
     direction: lower
     rel_tolerance: 0.25
   simulate.layer0.outside_region_share:
@@ -85,7 +90,7 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer0.icp_mm:
-    value: 0.785559
+    value: 0.786561
     direction: lower
     rel_tolerance: 0.2
   plan.layer1.success:
@@ -129,12 +134,15 @@ metrics:
   simulate.layer1.base_contact_share:
     value: 0.0
     direction: lower
+  simulate.layer1.print_penetration_max_mm:     # the nozzle and links stay out of the print (issue 17)
+    value: 0.0
+    direction: lower
   simulate.layer1.ee_mean_mm:
-    value: 2.483598
+    value: 2.486469
     direction: lower
     rel_tolerance: 0.15
   simulate.layer1.ee_max_mm:
-    value: 6.384645
+    value: 6.384655
     direction: lower
     rel_tolerance: 0.25
   simulate.layer1.outside_region_share:
@@ -142,15 +150,15 @@ metrics:
     direction: lower
     tolerance: 0.01
   evaluate.layer1.icp_mm:
-    value: 0.704058
+    value: 0.705104
     direction: lower
     rel_tolerance: 0.2
   evaluate.ee_mean_mm:
-    value: 2.701696
+    value: 2.705576
     direction: lower
     rel_tolerance: 0.15
   evaluate.icp_mm:
-    value: 0.74479
+    value: 0.745814
     direction: lower
     rel_tolerance: 0.2
   evaluate.complete:

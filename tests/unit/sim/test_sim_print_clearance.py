@@ -72,3 +72,28 @@ def test_link_balls_stay_inside_their_capsules():
     assert set(cap.tolist()) == {0, 1}
     assert np.all(np.diff(frac[cap == 0]) <= 0.5 * 0.04 / 0.1 + 1e-12)
     assert frac[cap == 0][0] == 0.0 and frac[cap == 0][-1] == 1.0
+
+
+def test_height_map_holds_each_layer_top_over_its_bead_and_the_floor_elsewhere():
+    from armstone.sim.print_heights import print_height_map
+    from armstone.task.layer import NOZZLE_DOWN_WXYZ, Layer
+    from armstone.task.print_task import PrintTask
+
+    layers = []
+    for L, y1 in enumerate((0.3, 0.1)):  # layer 1 is shorter than layer 0
+        y = np.arange(0.0, y1 + 1e-9, 0.0025)
+        xyz = np.column_stack([np.zeros(len(y)), y, np.full(len(y), (L + 1) * H + 0.01)])
+        layers.append(Layer(L, xyz, np.tile(NOZZLE_DOWN_WXYZ, (len(y), 1)), y, y / 0.03, np.ones(len(y), bool),
+                            (L + 1) * H, H))
+    task = PrintTask("two", layers, W, H, 0.03, 0.0025, 0.01)
+    h0 = print_height_map(task, 0, 0.005)
+    h1 = print_height_map(task, 1, 0.005)
+    x, y = np.array([0.0, 0.0, 0.0, 0.05]), np.array([0.05, 0.2, 0.5, 0.05])
+    np.testing.assert_allclose(h0.sample(x, y)[0], [H, H, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(h1.sample(x, y)[0], [2 * H, H, 0.0, 0.0], atol=1e-12)  # only layers <= 1
+    # cell centres within half the bead plus one cell (8 mm) of the path hold its top, the next ones the floor
+    cx = h1.origin_xy[0] + 0.005 * np.arange(h1.heights.shape[0])
+    cy = np.full(len(cx), h1.origin_xy[1] + 0.005 * 20)  # a row over the middle of layer 1
+    got = h1.sample(cx, cy)[0]
+    np.testing.assert_allclose(got[np.abs(cx) < 0.008 - 1e-9], 2 * H, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(got[np.abs(cx) > 0.008 + 1e-9], 0.0)
