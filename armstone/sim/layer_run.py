@@ -115,12 +115,25 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
         meta = run_meta(s.mode, run.localisation.kind, run.seed, s.region_frame, list(run.error_sources),
                         s.delay_compensation)
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=run.mpc_rate_hz,
+                                    start_lift_m=start_lift_m(s, ref),
                                     max_ee_error_m=run.max_ee_error_m, q_start=run.q_start, meta=meta,
                                     start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
                                     start_branch=run.start_branch, on_progress=on_progress, latency=run.latency,
                                     compute_from_solve_time=run.compute_measured)
     finally:
         plant.close()
+
+
+def start_lift_m(mpc: MPCSettings, ref) -> float:
+    """How far above the first print point the arm starts: up to the MPC's print clearance over the
+    printed structure there (0 without the clearance term), so the layer does not begin with the
+    nozzle inside the clearance, where the plant's sag would put it into the print before the
+    first commands lift it (the clearance stress task's first 40 ms, issue 17)."""
+    if not mpc.print_clearance or ref.print_heights is None:
+        return 0.0
+    p0 = np.asarray(ref.xyz_m[0], dtype=np.float64)
+    h0 = float(ref.print_heights.sample(p0[:1], p0[1:2])[0][0])
+    return max(0.0, h0 + mpc.print_clearance_m - float(p0[2]))
 
 
 def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],

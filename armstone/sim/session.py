@@ -91,14 +91,15 @@ def simulate_print_layer(
     latency: LoopLatency | None = None,
     compute_from_solve_time: bool = False,
     start_branch: str | None = None,
+    start_lift_m: float = 0.0,
 ) -> SimTrace:
     """Simulate one layer in closed loop (see :func:`armstone.sim.loop.run_layer`, which takes
     ``latency`` and ``compute_from_solve_time``).
 
     The base starts at the base reference's pose at the layer start, at rest; the arm at
-    ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point
-    (:func:`armstone.sim.start_pose.start_configuration`), in IK branch class ``start_branch``
-    when given.
+    ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point raised
+    by ``start_lift_m`` (:func:`armstone.sim.start_pose.start_configuration`), in IK branch class
+    ``start_branch`` when given.
 
     Raises
     ------
@@ -110,7 +111,8 @@ def simulate_print_layer(
     tl = timeline if timeline is not None else ref.timeline(plant.dt)
     base0 = tl.base_ref[0].copy()
     if q_start is None:
-        q0 = start_configuration(model, base0, tl.ee_ref[0, :3], tl.ee_ref[0, 3:], candidate_seeds=start_ik_seeds,
+        first = tl.ee_ref[0, :3] + np.array([0.0, 0.0, start_lift_m])
+        q0 = start_configuration(model, base0, first, tl.ee_ref[0, 3:], candidate_seeds=start_ik_seeds,
                                  restarts=start_ik_restarts, branch=start_branch)
     else:
         q0 = np.asarray(q_start, dtype=np.float64)

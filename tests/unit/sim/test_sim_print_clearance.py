@@ -97,3 +97,23 @@ def test_height_map_holds_each_layer_top_over_its_bead_and_the_floor_elsewhere()
     got = h1.sample(cx, cy)[0]
     np.testing.assert_allclose(got[np.abs(cx) < 0.008 - 1e-9], 2 * H, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(got[np.abs(cx) > 0.008 + 1e-9], 0.0)
+
+
+def test_the_arm_starts_at_the_clearance_over_the_print():
+    from dataclasses import replace as dc_replace
+
+    from armstone.control.print_clearance import PrintHeightMap
+    from armstone.control.settings import MPCSettings
+    from armstone.sim.layer_run import start_lift_m
+    from armstone.sim.session import LayerReference
+
+    xyz = np.array([[0.5, 0.0, 0.014], [0.6, 0.0, 0.014]])  # 2 mm over a 12 mm top
+    ref = LayerReference(1, np.array([0.0, 1.0]), np.array([0.0, 0.1]), xyz, np.tile([0.0, 1, 0, 0], (2, 1)),
+                         np.ones(2, bool), np.array([0.0, 1.0]), np.zeros((2, 3)))
+    hm = PrintHeightMap(np.array([0.0, -0.5]), 0.01, np.full((100, 100), 0.012))
+    s = MPCSettings()
+    assert start_lift_m(s, ref) == 0.0  # no map: as before
+    assert start_lift_m(s, dc_replace(ref, print_heights=hm)) == pytest.approx(0.012 + s.print_clearance_m - 0.014)
+    assert start_lift_m(dc_replace(s, print_clearance=False), dc_replace(ref, print_heights=hm)) == 0.0
+    high = dc_replace(ref, xyz_m=xyz + [0, 0, 0.01], print_heights=hm)  # the paper's 1 cm lift: already clear
+    assert start_lift_m(s, high) == 0.0
