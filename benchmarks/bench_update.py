@@ -8,7 +8,8 @@ Warm updates at 30 Hz along a corner at 3 cm/s, each from the plan's own next st
 timed alone. Prints the median and p90 of each update's CPU time (``time.thread_time``)
 and wall time, for ``kernels: numba`` with the clearance term (a printed layer 16 mm under the
 nozzle path: a bead 6 mm high, the 1 cm lift; the term is evaluated at every node, active at none),
-``numba`` without it, ``numpy`` with it, and the ratios. Wall times are on a machine shared with
+``numba`` without it, ``numba`` with the print 7 mm under the path (the term active at every node),
+``numpy`` with it, and the ratios. Wall times are on a machine shared with
 other sessions: read the CPU figures.
 """
 
@@ -26,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "unit" / "control"))  # control_synthetic (a test helper, as bench_mpc.py)
 
 
-def _run(kernels: str, n_updates: int, clearance: bool = True):
+def _run(kernels: str, n_updates: int, clearance: bool = True, top_below_m: float = 0.01):
     from armstone.control import RobotLimits
     from armstone.control.mpc import WholeBodyMPC
     from armstone.robot.kinematics import WholeBodyKinematics
@@ -40,7 +41,7 @@ def _run(kernels: str, n_updates: int, clearance: bool = True):
     settings = replace(MPCConfig(mode="hybrid").to_settings(), kernels=kernels, print_clearance=clearance)
     z_m = 0.026  # the nozzle 1 cm over a 6 mm bead on a 1 cm layer: a top at 16 mm
     ref = synthetic_reference("corner", length_m=0.6, yaw_rad=0.3, z_m=z_m)
-    heights = PrintHeightMap(np.array([-1.0, -1.0]), 0.005, np.full((600, 600), z_m - 0.01))  # 3 m x 3 m
+    heights = PrintHeightMap(np.array([-1.0, -1.0]), 0.005, np.full((600, 600), z_m - top_below_m))  # 3 m x 3 m
     t0 = time.perf_counter()
     mpc = WholeBodyMPC(WholeBodyKinematics.from_model(robot), RobotLimits.from_model(robot), settings,
                        print_heights=heights)
@@ -63,10 +64,12 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=300)
     args = ap.parse_args()
     # interleaved, so a change of the machine's load falls on both sides of each ratio
-    runs = {"numba": [], "numba, clearance off": [], "numpy": []}
+    runs = {"numba": [], "numba, clearance off": [], "numba, term active": [], "numpy": []}
     for _ in range(3):
         runs["numba"].append(_run("numba", args.updates))
         runs["numba, clearance off"].append(_run("numba", args.updates, clearance=False))
+        # the print's top 7 mm under the path: 1 mm past the 6 mm clearance, inside the 3 mm activation
+        runs["numba, term active"].append(_run("numba", args.updates, top_below_m=0.007))
     runs["numpy"].append(_run("numpy", args.updates))
     res = {k: tuple(np.concatenate([r[i] for r in v]) if i < 2 else v[0][i] for i in range(4)) for k, v in runs.items()}
     print(f"{'kernels':22s} {'cpu median ms':>14s} {'cpu p90 ms':>11s} {'wall median ms':>15s} {'construct s':>12s}")
@@ -78,6 +81,8 @@ def main() -> None:
           " wall figures are on a shared, loaded machine)")
     on_off = np.median(res["numba"][0]) / np.median(res["numba, clearance off"][0])
     print(f"same-run ratio clearance on / off (numba), median CPU: {on_off:.3f} (issue 17: at most 1.30)")
+    active = np.median(res["numba, term active"][0]) / np.median(res["numba, clearance off"][0])
+    print(f"same-run ratio clearance active at every node / off (numba), median CPU: {active:.3f}")
 
 
 if __name__ == "__main__":

@@ -137,8 +137,12 @@ def start_lift_m(mpc: MPCSettings, ref) -> float:
 
 
 def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
-                  contact_rate_hz: float, file_timings: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+                  contact_rate_hz: float, file_timings: dict[str, float],
+                  extruder=None) -> tuple[dict[str, float], dict[str, float]]:
     """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s).
+
+    ``extruder`` (:class:`armstone.sim.extrusion.ExtruderSettings`, optional): the extruder model
+    whose bead widths the metrics report (``bead_width_*``).
 
     The printed volume is the beads of ``earlier`` (every layer below, printed or planned) and this
     layer's; the base footprint's contacts with it, and the arm's links' clearance to it
@@ -160,6 +164,10 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
     m |= layer_clearance(trace, model, volume, contact_rate_hz)
+    if extruder is not None:
+        from armstone.sim.extrusion import bead_width_metrics
+
+        m |= bead_width_metrics(trace, extruder, task.bead_width_m, task.layer_height_m, task.speed_mps)
     m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(file_timings)

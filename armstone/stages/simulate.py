@@ -40,6 +40,7 @@ from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageD
 from armstone.sim.arm_errors import ArmSag
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import DriveLag, DriveLayout, DriveParams, JitterParams, ServoParams
+from armstone.sim.extrusion import ExtruderSettings
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.sim.layer_run import LayerRunSettings, layer_results, planned_bead, simulate_layer
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
@@ -54,6 +55,7 @@ SagConfig = config_model(ArmSag, "SagConfig", __name__, doc=ArmSag.__doc__.split
 JitterConfig = config_model(JitterParams, "JitterConfig", __name__, doc=JitterParams.__doc__.split("\n\n")[0])
 ServoConfig = config_model(ServoParams, "ServoConfig", __name__)
 DriveLagConfig = config_model(DriveLag, "DriveLagConfig", __name__, doc=DriveLag.__doc__)
+ExtruderConfig = config_model(ExtruderSettings, "ExtruderConfig", __name__, doc=ExtruderSettings.__doc__)
 
 
 class ErrorsConfig(StageConfig):
@@ -150,6 +152,7 @@ class SimulateConfig(StageConfig):
     localisation: LocalisationConfig = LocalisationConfig()
     delay: DelayConfig = DelayConfig()
     log: LogConfig = LogConfig()
+    extruder: ExtruderConfig = ExtruderConfig()
 
 
 def _layer_reference(task, smooth, regions, L: int):
@@ -242,7 +245,9 @@ def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, sta
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
         timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot,
     )
-    return layer_results(trace, ref, model, task, earlier, cfg.contact_rate_hz, timings)
+    extruder = settings_from(ExtruderSettings, cfg.extruder)
+    return layer_results(trace, ref, model, task, earlier, cfg.contact_rate_hz, timings,
+                         extruder if extruder.enabled else None)
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
@@ -367,7 +372,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="8",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated; 8: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), and the MPC's clearance term (mpc.print_clearance) (issue 17)
+    version="8",  # 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated; 8: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17)
     config=SimulateConfig,
     run=run,
     inputs={

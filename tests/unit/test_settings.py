@@ -20,6 +20,7 @@ from armstone.reach.build import MapSettings
 from armstone.settings import check_settings, setting
 from armstone.stages.irm import IrmConfig
 from armstone.sim.arm_errors import ArmSag
+from armstone.sim.extrusion import ExtruderSettings
 from armstone.sim.base_drive import BreakawayFriction, WheelSlip
 from armstone.sim.build import JitterParams, ServoParams
 from armstone.stages.mpc_config import MPCConfig
@@ -27,7 +28,7 @@ from armstone.stages.regions import RegionsConfig
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.stages.simulate import BaseMeasurementDelayConfig, DelayConfig, delay_settings
 from armstone.stages.simulate import ExternalConfig, LocalisationConfig, SlamConfig, localisation_settings
-from armstone.stages.simulate import FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
+from armstone.stages.simulate import ExtruderConfig, FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
 
@@ -92,6 +93,7 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (DelaySettings, DelayConfig, {"base_measurement_s"}),
     (ExternalTrackingSettings, ExternalConfig, set()),
     (SlamSettings, SlamConfig, set()),
+    (ExtruderSettings, ExtruderConfig, set()),
     (LocalisationSettings, LocalisationConfig, {"external", "slam"}),
 ])
 def test_stage_configs_are_the_domain_settings(cls, config, excluded) -> None:

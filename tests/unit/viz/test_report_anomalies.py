@@ -73,3 +73,15 @@ def test_penetration_of_the_print_is_listed_and_tabled(run):
     html = print_checks_section([r], sim)
     assert "Clearance to the print" in html and "-1.25" in html and "Bead width" not in html
     assert print_checks_section([r], {}) == ""  # a simulation that did not measure it: no section
+
+
+def test_bead_widths_get_their_own_table(run):
+    from armstone.viz.report_print_checks import print_checks_section
+
+    r = _with(run, 0)
+    lv = r.layers[0]
+    key = f"layer{lv.index}."
+    sim = {lv.sim_key: {key + "print_penetration_max_mm": 0.0, key + "bead_width_mean_mm": 6.02,
+                        key + "bead_width_std_mm": 0.461, key + "bead_under_share": 0.003}}
+    html = print_checks_section([r], sim)
+    assert "Bead width" in html and "0.461" in html and "6.02" in html

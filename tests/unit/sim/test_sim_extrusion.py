@@ -1,0 +1,88 @@
+"""The extruder model and the bead width it lays (armstone.sim.extrusion)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pytest
+
+from armstone.sim.extrusion import ExtruderSettings, bead_width_metrics, bead_widths, extrude, flow_command
+
+W, H, V0, DT = 0.006, 0.006, 0.03, 0.01
+
+
+@dataclass
+class _Trace:
+    t_s: np.ndarray
+    ee_true: np.ndarray
+    extruding: np.ndarray
+    s_m: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+
+def _trace(speed: np.ndarray, extruding: np.ndarray | None = None) -> _Trace:
+    """A straight path whose nozzle moves at ``speed``; the reference at the design speed."""
+    t = np.arange(len(speed)) * DT
+    x = np.concatenate([[0.0], np.cumsum(speed[:-1] * DT)])
+    ee = np.zeros((len(t), 7))
+    ee[:, 0] = x
+    return _Trace(t, ee, np.ones(len(t), bool) if extruding is None else extruding, V0 * t)
+
+
+def test_the_flow_answers_a_step_a_dead_time_late_through_the_lag():
+    s = ExtruderSettings(tau_s=0.3, delay_s=0.1)
+    t = np.arange(0, 3.0, DT)
+    q = extrude(t, np.ones(len(t)), s)
+    assert np.all(q[t < 0.1 + DT / 2] == 0)
+    after = t - 0.1 - DT
+    np.testing.assert_allclose(q[after >= 0], 1 - np.exp(-(after[after >= 0] + DT) / 0.3), atol=1e-9)
+
+
+def test_bins_hold_the_volume_laid_over_them():
+    speed = np.full(1000, V0)
+    q = np.full(1000, W * H * V0)
+    w = bead_widths(np.column_stack([np.cumsum(speed) * DT, np.zeros(1000)]), q, DT, H, 0.0025)
+    np.testing.assert_allclose(w, W, rtol=1e-9)
+    w = bead_widths(np.column_stack([np.cumsum(speed) * DT, np.zeros(1000)]), 0.5 * q, DT, H, 0.0025)
+    np.testing.assert_allclose(w, 0.5 * W, rtol=1e-9)
+
+
+def test_coupled_flow_follows_the_nozzle_and_fixed_flow_does_not():
+    """Stick-slip: the nozzle's speed swings about the design speed. A fixed flow lays a bead whose
+    width swings inversely. The ideal coupling (the future speed known) lays nearly the design width
+    whether the swing is slow or fast; the measured coupling follows a slow swing (6 s) but not a
+    fast one (1.5 s), where its measurement lag and the dead time put the flow out of phase."""
+    t = np.arange(0, 30.0, DT)
+    std = {}
+    for period, amp in ((6.0, 0.5), (1.5, 0.7)):
+        tr = _trace(V0 * (1.0 + amp * np.sin(2 * np.pi * t / period)))
+        m = {f: bead_width_metrics(tr, ExtruderSettings(flow=f), W, H, V0) for f in ("fixed", "coupled", "coupled_ideal")}
+        std[period] = {f: v["bead_width_std_mm"] for f, v in m.items()}
+        assert m["fixed"]["bead_over_share"] > 0.1 and m["fixed"]["bead_under_share"] > 0.1
+        assert m["coupled_ideal"]["bead_width_mean_mm"] == pytest.approx(W * 1e3, rel=0.05)
+        assert std[period]["coupled_ideal"] < 0.5 * std[period]["fixed"]
+    assert std[6.0]["coupled"] < 0.75 * std[6.0]["fixed"]
+    assert std[1.5]["coupled"] > std[1.5]["coupled_ideal"]
+
+
+def test_flow_stops_where_the_reference_stops_extruding():
+    ext = np.ones(600, bool)
+    ext[300:] = False
+    t = np.arange(600) * DT
+    v = np.full(600, V0)
+    q = {f: extrude(t, flow_command(t, ext, ExtruderSettings(flow=f), W, H, V0, speed_mps=v, measured_mps=v,
+                                    measured_lag_ticks=9, reference_mps=v), ExtruderSettings(flow=f))
+         for f in ("coupled", "fixed")}
+    assert q["coupled"][250] == pytest.approx(W * H * V0, rel=1e-3)  # past the start-up (the first command starts it)
+    # commanded a dead time ahead, the coupled flow starts falling where the path stops; the
+    # fixed one a dead time later (neither can stop at once: the extruder does not pull back)
+    assert q["coupled"][301] < 0.99 * W * H * V0 and q["fixed"][305] == pytest.approx(W * H * V0, rel=1e-3)
+    assert np.all(q["coupled"][301:] <= q["fixed"][301:])
+
+
+def test_settings_refuse_an_unknown_flow():
+    with pytest.raises(ValueError, match="flow"):
+        replace(ExtruderSettings(), flow="pulsed")
