@@ -35,28 +35,37 @@ def _layer_metrics(lv, sim_metrics: Mapping[str, Mapping[str, float]]) -> dict[s
     return {k[len(prefix):]: v for k, v in m.items() if k.startswith(prefix)}
 
 
+def _setting(r: RunView, sim_key: str | None, block: str, key: str) -> str:
+    """A simulation's resolved setting (``mpc.print_clearance``, ``extruder.flow``), ``-`` when unknown."""
+    for k, cfg in zip(r.sim_keys, r.sim_configs):
+        if k == sim_key and isinstance(cfg.get(block), dict) and key in cfg[block]:
+            return fmt(cfg[block][key])
+    return "-"
+
+
 def print_checks_section(runs: Sequence[RunView], sim_metrics: Mapping[str, Mapping[str, float]]) -> str:
-    """A table per layer of the clearance figures (and the bead widths where they were measured)."""
+    """A table per layer of the clearance figures (and the bead widths where they were measured),
+    with the simulation's MPC clearance switch and extruder flow beside them."""
     rows, bead_rows = [], []
     for r in runs:
         for lv in r.layers.values():
             m = _layer_metrics(lv, sim_metrics)
             if any(k in m for k, _, _ in CLEARANCE):
-                rows.append([f"L{lv.number}", esc(r.label)] + [fmt(m.get(k), d) for k, _, d in CLEARANCE]
-                            + [short(lv.sim_key or "")])
+                rows.append([f"L{lv.number}", esc(r.label), _setting(r, lv.sim_key, "mpc", "print_clearance")]
+                            + [fmt(m.get(k), d) for k, _, d in CLEARANCE] + [short(lv.sim_key or "")])
             if any(k in m for k, _, _ in BEAD):
-                bead_rows.append([f"L{lv.number}", esc(r.label)] + [fmt(m.get(k), d) for k, _, d in BEAD]
-                                 + [short(lv.sim_key or "")])
+                bead_rows.append([f"L{lv.number}", esc(r.label), _setting(r, lv.sim_key, "extruder", "flow")]
+                                 + [fmt(m.get(k), d) for k, _, d in BEAD] + [short(lv.sim_key or "")])
     if not rows and not bead_rows:
         return ""
     out = ("<h2>Clearance to the print</h2><p>Signed distance of the true nozzle tip (every tick) and of the "
            "links' capsule proxies (at the contact-check rate) to the material printed before that moment: the "
            "layers below as laid and this layer so far; negative inside. Penetration: how deep anything went "
            "into it (0: nothing entered). Distances beyond 50 mm are not searched.</p>")
-    out += table(["layer", "run"] + [h for _, h, _ in CLEARANCE] + ["simulation"], rows, left=2)
+    out += table(["layer", "run", "MPC clearance"] + [h for _, h, _ in CLEARANCE] + ["simulation"], rows, left=3)
     if bead_rows:
         out += ("<h2>Bead width</h2><p>The deposited bead's width from the extruder's flow over the true nozzle "
                 "speed, along the extruded path, against the design width; under- and over-extruded: share of the "
                 "path more than 20 % narrower or wider.</p>"
-                + table(["layer", "run"] + [h for _, h, _ in BEAD] + ["simulation"], bead_rows, left=2))
+                + table(["layer", "run", "flow"] + [h for _, h, _ in BEAD] + ["simulation"], bead_rows, left=3))
     return out

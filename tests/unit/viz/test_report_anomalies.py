@@ -70,8 +70,10 @@ def test_penetration_of_the_print_is_listed_and_tabled(run):
     assert (a.layer, a.kind) == (2, "penetration") and "1.25 mm deep" in a.text
     clear = {lv.sim_key: {key + "print_penetration_max_mm": 0.0}}
     assert find_anomalies([r], clear, 2.0) == []
+    r.sim_keys, r.sim_configs = [lv.sim_key], [{"mpc": {"print_clearance": False}}]
     html = print_checks_section([r], sim)
     assert "Clearance to the print" in html and "-1.25" in html and "Bead width" not in html
+    assert "<td>no</td>" in html.replace('<td class="l">', "<td>")  # the MPC's clearance was off
     assert print_checks_section([r], {}) == ""  # a simulation that did not measure it: no section
 
 
