@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armstone.control.latency import HISTORY_TICKS, LoopLatency, ticks_of
+from armstone.control.latency import HISTORY_TICKS, LoopLatency
 
 class DelayPredictor:
     """Commands sent so far, and the state they lead to.

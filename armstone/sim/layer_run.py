@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from armstone.control.delay import LoopLatency
+from armstone.control.latency import LoopLatency
 from armstone.control.settings import MPCSettings
 from armstone.sim.bead import DepositedBead
 from armstone.sim.plant_settings import ArmSag, BreakawayFriction, DriveParams, JitterParams, ServoParams, WheelSlip
@@ -141,6 +141,7 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
             if faults:
                 return _run_faulted(run, model, ref, shown, loc, faults, meta, on_progress)
         return simulate_print_layer(ref, model, shown, loc, controller, mpc_rate_hz=run.mpc_rate_hz,
+                                    start_lift_m=start_lift_m(s, ref),
                                     max_ee_error_m=run.max_ee_error_m, q_start=run.q_start, meta=meta,
                                     start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
                                     start_branch=run.start_branch, on_progress=on_progress, latency=run.latency,
@@ -165,7 +166,7 @@ def _run_faulted(run: LayerRunSettings, model, ref: LayerReference, plant, loc, 
                              region_frame=s.region_frame, meta=meta, on_progress=on_progress, q_start=run.q_start,
                              start_ik_seeds=run.start_ik_seeds, start_ik_restarts=run.start_ik_restarts,
                              start_branch=run.start_branch, latency=run.latency,
-                             compute_from_solve_time=run.compute_measured)
+                             compute_from_solve_time=run.compute_measured, start_lift_m=start_lift_m(s, ref))
 
 
 def _replanner(run: LayerRunSettings, ref: LayerReference):
@@ -189,18 +190,36 @@ def _replanner(run: LayerRunSettings, ref: LayerReference):
     return replanner
 
 
+def start_lift_m(mpc: MPCSettings, ref) -> float:
+    """How far above the first print point the arm starts: up to the MPC's print clearance over the
+    printed structure there (0 without the clearance term), so the layer does not begin with the
+    nozzle inside the clearance, where the plant's sag would put it into the print before the
+    first commands lift it (the clearance stress task's first 40 ms, issue 17)."""
+    if not mpc.print_clearance or ref.print_heights is None:
+        return 0.0
+    p0 = np.asarray(ref.xyz_m[0], dtype=np.float64)
+    h0 = float(ref.print_heights.sample(p0[:1], p0[1:2])[0][0])
+    return max(0.0, h0 + mpc.print_clearance_m - float(p0[2]))
+
+
 def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
-                  contact_rate_hz: float, file_timings: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+                  contact_rate_hz: float, file_timings: dict[str, float],
+                  extruder=None) -> tuple[dict[str, float], dict[str, float]]:
     """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s).
 
+    ``extruder`` (:class:`armstone.sim.extruder_settings.ExtruderSettings`, optional): the extruder model
+    whose bead widths the metrics report (``bead_width_*``).
+
     The printed volume is the beads of ``earlier`` (every layer below, printed or planned) and this
-    layer's; the base footprint's contacts with it are checked at ``contact_rate_hz``.
+    layer's; the base footprint's contacts with it, and the arm's links' clearance to it
+    (:mod:`armstone.sim.print_clearance`; the nozzle tip's at every tick), are checked at ``contact_rate_hz``.
     """
     from armstone.robot.branches import branch_classes
     from armstone.robot.kinematics import ArmKinematics
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.fault_metrics import fault_metrics
     from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
+    from armstone.sim.print_clearance import layer_clearance
     from armstone.sim.timeline import rate_ticks
     from armstone.task.layer import ORDER_STRIDE
     from armstone.task.volume import PrintedVolume
@@ -212,6 +231,11 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
     m |= fault_metrics(trace)
+    m |= layer_clearance(trace, model, volume, contact_rate_hz)
+    if extruder is not None:
+        from armstone.sim.extrusion import bead_width_metrics
+
+        m |= bead_width_metrics(trace, extruder, task.bead_width_m, task.layer_height_m, task.speed_mps)
     m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(file_timings)

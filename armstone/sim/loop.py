@@ -29,7 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from armstone.control.delay import LoopLatency, ticks_of
+from armstone.control.latency import LoopLatency, ticks_of
 from armstone.errors import ArmstoneError
 from armstone.sim.errors import SimulationDiverged
 from armstone.sim.plant import Plant

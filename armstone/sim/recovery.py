@@ -182,7 +182,7 @@ def run_faulted_layer(
     ``make_controller(reference)`` gives a fresh controller for a reference; ``replanner(s_from,
     s_printed, pose_xyyaw)`` the re-planned rest (None: no recovery possible). ``start`` is passed
     to :func:`armstone.sim.session.simulate_print_layer` (``q_start``, ``start_ik_seeds``,
-    ``start_ik_restarts``, ``start_branch``, ``latency``, ``compute_from_solve_time``).
+    ``start_ik_restarts``, ``start_branch``, ``latency``, ``compute_from_solve_time``, ``start_lift_m``).
 
     Raises
     ------

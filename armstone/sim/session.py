@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from armstone.control.delay import LoopLatency
+from armstone.control.latency import LoopLatency
 from armstone.errors import InputError
 from armstone.io.commands_csv import write_commands_csv
 from armstone.robot.model import RobotModel
@@ -45,6 +45,9 @@ class LayerReference:
     region_t_s : ndarray, shape (k,) or None
     region_r_minus, region_r_plus : ndarray, shape (k, 3) or None
         Feasible-region bounds below and above the base reference (m, m, rad).
+    print_heights : armstone.control.print_clearance.PrintHeightMap or None
+        The printed structure up to this layer, for the MPC's clearance term
+        (:func:`armstone.sim.print_heights.print_height_map`); None: the MPC does not see the print.
     """
 
     layer: int
@@ -58,6 +61,7 @@ class LayerReference:
     region_t_s: np.ndarray | None = None
     region_r_minus: np.ndarray | None = None
     region_r_plus: np.ndarray | None = None
+    print_heights: Any = None
 
     def timeline(self, dt_s: float) -> LayerTimeline:
         """The references at the ticks ``0, dt, ..`` up to the layer's last sample."""
@@ -88,14 +92,15 @@ def simulate_print_layer(
     compute_from_solve_time: bool = False,
     start_branch: str | None = None,
     monitor: Callable[[int, float, Any, np.ndarray], str | None] | None = None,
+    start_lift_m: float = 0.0,
 ) -> SimTrace:
     """Simulate one layer in closed loop (see :func:`armstone.sim.loop.run_layer`, which takes
     ``latency``, ``compute_from_solve_time`` and ``monitor``).
 
     The base starts at the base reference's pose at the layer start, at rest; the arm at
-    ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point
-    (:func:`armstone.sim.start_pose.start_configuration`), in IK branch class ``start_branch``
-    when given.
+    ``q_start`` or, when None, at the robot's nozzle IK solution for the first print point raised
+    by ``start_lift_m`` (:func:`armstone.sim.start_pose.start_configuration`), in IK branch class
+    ``start_branch`` when given.
 
     Raises
     ------
@@ -107,7 +112,8 @@ def simulate_print_layer(
     tl = timeline if timeline is not None else ref.timeline(plant.dt)
     base0 = tl.base_ref[0].copy()
     if q_start is None:
-        q0 = start_configuration(model, base0, tl.ee_ref[0, :3], tl.ee_ref[0, 3:], candidate_seeds=start_ik_seeds,
+        first = tl.ee_ref[0, :3] + np.array([0.0, 0.0, start_lift_m])
+        q0 = start_configuration(model, base0, first, tl.ee_ref[0, 3:], candidate_seeds=start_ik_seeds,
                                  restarts=start_ik_restarts, branch=start_branch)
     else:
         q0 = np.asarray(q_start, dtype=np.float64)

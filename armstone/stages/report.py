@@ -162,7 +162,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="5",  # 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
+    version="6",  # 6: clearance to the print section, penetration anomalies, bead width (issue 17); 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
     config=ReportConfig,
     run=run,
     inputs={

@@ -44,6 +44,7 @@ from armstone.pipeline.settings_model import config_model, settings_from
 from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageDef
 from armstone.sim.plant_settings import (ArmSag, BreakawayFriction, DriveLag, DriveLayout, DriveParams, JitterParams,
                                          ServoParams, WheelSlip)
+from armstone.sim.extruder_settings import ExtruderSettings
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
 from armstone.stages.faults_config import FaultsConfig
@@ -61,6 +62,7 @@ SagConfig = config_model(ArmSag, "SagConfig", __name__, doc=ArmSag.__doc__.split
 JitterConfig = config_model(JitterParams, "JitterConfig", __name__, doc=JitterParams.__doc__.split("\n\n")[0])
 ServoConfig = config_model(ServoParams, "ServoConfig", __name__)
 DriveLagConfig = config_model(DriveLag, "DriveLagConfig", __name__, doc=DriveLag.__doc__)
+ExtruderConfig = config_model(ExtruderSettings, "ExtruderConfig", __name__, doc=ExtruderSettings.__doc__)
 
 
 class ErrorsConfig(StageConfig):
@@ -158,6 +160,7 @@ class SimulateConfig(StageConfig):
     delay: DelayConfig = DelayConfig()
     log: LogConfig = LogConfig()
     faults: FaultsConfig = FaultsConfig()
+    extruder: ExtruderConfig = ExtruderConfig()
 
 
 def _layer_reference(task, smooth, regions, L: int):
@@ -255,7 +258,9 @@ def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, sta
         rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
         timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot,
     )
-    return layer_results(trace, ref, model, task, earlier, cfg.contact_rate_hz, timings)
+    extruder = settings_from(ExtruderSettings, cfg.extruder)
+    return layer_results(trace, ref, model, task, earlier, cfg.contact_rate_hz, timings,
+                         extruder if extruder.enabled else None)
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
@@ -284,6 +289,13 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
         raise InputError(f"mpc mode {settings.mode!r} needs feasible regions: wire a 'regions' input",
                          key="mpc")
     refs = {L: _layer_reference(task, ctx.input("smooth"), regions, L) for L in layers}
+    if settings.print_clearance:
+        from dataclasses import replace
+
+        from armstone.sim.print_heights import print_height_map
+
+        refs = {L: replace(r, print_heights=print_height_map(task, L, settings.print_height_cell_m))
+                for L, r in refs.items()}
     if settings.uses_base_regions and settings.region_form == "abs":
         lopsided = [L for L, r in refs.items() if not np.array_equal(r.region_r_minus, r.region_r_plus)]
         if lopsided:
@@ -383,7 +395,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="8",  # 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="9",  # 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={

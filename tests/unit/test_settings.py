@@ -22,12 +22,13 @@ from armstone.sim.fault_settings import DetectionSettings, FaultEvent, RecoveryS
 from armstone.stages.faults_config import DetectionConfig, FaultEventConfig, RecoveryConfig
 from armstone.stages.irm import IrmConfig
 from armstone.sim.plant_settings import ArmSag, BreakawayFriction, JitterParams, ServoParams, WheelSlip
+from armstone.sim.extruder_settings import ExtruderSettings
 from armstone.stages.mpc_config import MPCConfig
 from armstone.stages.regions import RegionsConfig
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.stages.simulate import BaseMeasurementDelayConfig, DelayConfig, delay_settings
 from armstone.stages.simulate import ExternalConfig, LocalisationConfig, SlamConfig, localisation_settings
-from armstone.stages.simulate import FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
+from armstone.stages.simulate import ExtruderConfig, FrictionConfig, JitterConfig, SagConfig, ServoConfig, SlipConfig
 from armstone.stages.smooth import SmoothConfig
 from armstone.stages.tcpp import PlannerConfig, TransitConfig
 
@@ -92,6 +93,7 @@ def test_settings_from_refuses_a_config_not_derived_from_the_class() -> None:
     (DelaySettings, DelayConfig, {"base_measurement_s"}),
     (ExternalTrackingSettings, ExternalConfig, set()),
     (SlamSettings, SlamConfig, set()),
+    (ExtruderSettings, ExtruderConfig, set()),
     (LocalisationSettings, LocalisationConfig, {"external", "slam"}),
     (FaultEvent, FaultEventConfig, set()),
     (DetectionSettings, DetectionConfig, set()),

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from armstone.control.delay import HISTORY_TICKS, DelayCompensatedPolicy, DelayPredictor, LoopLatency, ticks_of
+from armstone.control.delay import DelayCompensatedPolicy, DelayPredictor
+from armstone.control.latency import HISTORY_TICKS, LoopLatency, ticks_of
 from armstone.control.dynamics import integrate
 from armstone.control.policy import Policy, SolveStats
 from armstone.sim.base_drive import HolonomicBase, MecanumGeometry

@@ -162,7 +162,7 @@ def _mpc_run(model, seconds, latency, compensation, seed=4, **plant_errors):
 
 
 def test_without_delays_the_compensated_loop_is_the_undelayed_one_bit_for_bit(model):
-    from armstone.control.delay import LoopLatency
+    from armstone.control.latency import LoopLatency
 
     plain = _mpc_run(model, 2.0, None, "none")
     zero = _mpc_run(model, 2.0, LoopLatency(0.01), "predict")
@@ -171,7 +171,7 @@ def test_without_delays_the_compensated_loop_is_the_undelayed_one_bit_for_bit(mo
 
 
 def test_sixty_ms_with_prediction_stays_bounded_and_a_long_delay_without_it_diverges(model):
-    from armstone.control.delay import LoopLatency
+    from armstone.control.latency import LoopLatency
 
     undelayed = _mpc_run(model, 6.0, None, "none").ee_error_m()
     # 60 ms sensing to acting, spread as on the robot: readings, compute, actuation (arm and base differ).
@@ -186,7 +186,7 @@ def test_sixty_ms_with_prediction_stays_bounded_and_a_long_delay_without_it_dive
 
 
 def test_a_compute_delay_longer_than_the_mpc_period_skips_solves(model):
-    from armstone.control.delay import LoopLatency
+    from armstone.control.latency import LoopLatency
 
     tr = _mpc_run(model, 2.0, LoopLatency(0.01, compute=5), "predict")
     solves = np.flatnonzero(tr.mpc_update)

@@ -55,3 +55,35 @@ def test_joint_limits_regions_and_divergence(run):
     assert "EE error 0.2 m" in got[(1, "diverged")]
     html = anomalies_section(find_anomalies([r], sim, 2.0), 2.0)
     assert html.count("<li>") == 3
+
+
+def test_penetration_of_the_print_is_listed_and_tabled(run):
+    from armstone.viz.report_print_checks import print_checks_section
+
+    r = _with(run, 0)
+    lv = r.layers[1]
+    key = f"layer{lv.index}."
+    sim = {lv.sim_key: {key + "print_clearance_min_mm": -1.25, key + "print_penetration_max_mm": 1.25,
+                        key + "print_penetration_share": 0.02, key + "print_clearance_nozzle_min_mm": -1.25,
+                        key + "print_clearance_links_min_mm": 50.0}}
+    (a,) = find_anomalies([r], sim, 2.0)
+    assert (a.layer, a.kind) == (2, "penetration") and "1.25 mm deep" in a.text
+    clear = {lv.sim_key: {key + "print_penetration_max_mm": 0.0}}
+    assert find_anomalies([r], clear, 2.0) == []
+    r.sim_keys, r.sim_configs = [lv.sim_key], [{"mpc": {"print_clearance": False}}]
+    html = print_checks_section([r], sim)
+    assert "Clearance to the print" in html and "-1.25" in html and "Bead width" not in html
+    assert "<td>no</td>" in html.replace('<td class="l">', "<td>")  # the MPC's clearance was off
+    assert print_checks_section([r], {}) == ""  # a simulation that did not measure it: no section
+
+
+def test_bead_widths_get_their_own_table(run):
+    from armstone.viz.report_print_checks import print_checks_section
+
+    r = _with(run, 0)
+    lv = r.layers[0]
+    key = f"layer{lv.index}."
+    sim = {lv.sim_key: {key + "print_penetration_max_mm": 0.0, key + "bead_width_mean_mm": 6.02,
+                        key + "bead_width_std_mm": 0.461, key + "bead_under_share": 0.003}}
+    html = print_checks_section([r], sim)
+    assert "Bead width" in html and "0.461" in html and "6.02" in html
