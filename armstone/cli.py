@@ -249,7 +249,7 @@ def artifacts_show(key: Annotated[str, typer.Argument(help="a key or a unique pr
 @artifacts_app.command("verify")
 def artifacts_verify(
     keys: Annotated[Optional[list[str]], typer.Argument(help="keys or unique prefixes")] = None,
-    every: Annotated[bool, typer.Option("--all", help="every artifact and checkpoint in the store")] = False,
+    every: Annotated[bool, typer.Option("--all", help="every artifact, checkpoint and memo entry in the store")] = False,
     json_out: JsonOpt = False,
     store: StoreOpt = None,
 ) -> None:
@@ -262,7 +262,7 @@ def artifacts_verify(
     s = _store(store)
     wanted = s.keys() if every else [s.resolve_prefix(k) for k in keys or []]
     results = [(k, s.stage_of(k), s.check(k, every=True)) for k in wanted]
-    units = s.check_units() if every else []
+    units = s.check_units() + s.check_memo() if every else []
     if json_out:
         typer.echo(json.dumps({"artifacts": [{"key": k, "stage": st, "damaged": p} for k, st, p in results],
                                "checkpoints": [{"unit": u, "damaged": [p]} for u, p in units]}, indent=2))

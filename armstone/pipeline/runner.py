@@ -280,12 +280,20 @@ class Runner:
         if done:
             self.reporter.info(f"          resuming {st.name}: {len(done)} unit(s) already done ({', '.join(done)})")
         staging = self.store.begin(d.key)
+        memo = self.store.memo(st.kind)
         ctx = StageContext(
             name=st.name, config=st.config.model_copy(deep=True), inputs=inputs, out=staging.writer, units=units,
             progress=Progress(self.reporter), log=self.reporter.stage_logger(st.name),
             map=self.executor.map, workers=getattr(self.executor, "workers", 1),
-            diagnostics=self.diagnostics_root / st.name,
+            diagnostics=self.diagnostics_root / st.name, memo=memo,
         )
+        try:
+            return self._execute_with(p, st, d, material, ctx, staging, units, memo, done)
+        finally:
+            memo.close()
+
+    def _execute_with(self, p: Pipeline, st: ResolvedStage, d: Decision, material: dict[str, Any], ctx: StageContext,
+                      staging: Any, units: Any, memo: Any, done: list[str]) -> Artifact:
         t0 = time.time()
         try:
             metrics = _scalar_metrics(st.name, st.stage.run(ctx))
@@ -293,6 +301,7 @@ class Runner:
         except BaseException as exc:
             staging.abort()
             units.abandon()
+            memo.abandon()
             if isinstance(exc, DamagedArtifact):
                 self.store.discard(exc.key)
                 raise
@@ -307,7 +316,14 @@ class Runner:
             "config": st.config_json, "inputs": material["inputs"], "input_files": st.files,
             "started": _iso(t0), "ended": _iso(t1), "duration_s": round(t1 - t0, 6),
             "resumed_units": done, "metrics": {**metrics, **timings}, "timings": timings,
+            **({"memo": used} if (used := memo.used()) else {}),
         })
+        if used:
+            reused = [u["unit"] for u in used if u["reused"]]
+            made = [u["unit"] for u in used if not u["reused"]]
+            self.reporter.info(f"          {st.name}: memo: reused {len(reused)} unit(s)"
+                               + (f" ({', '.join(reused)})" if reused else "") + f", computed {len(made)}"
+                               + (f" ({', '.join(made)})" if made else ""))
         self.reporter.info(f"          {st.name} done in {t1 - t0:.2f} s")
         return art
 

@@ -31,6 +31,7 @@ from pydantic import BaseModel, ConfigDict
 
 if TYPE_CHECKING:
     from armstone.pipeline.artifact import Artifact, ArtifactWriter, Units
+    from armstone.pipeline.memo import Memo
     from armstone.pipeline.progress import Progress
 
 
@@ -137,6 +138,7 @@ class StageContext(Generic[C]):
     workers: int = 1
     diagnostics: Path = field(default_factory=lambda: Path("diagnostics"))
     timings: dict[str, float] = field(default_factory=dict)
+    memo: Memo | None = None
 
     def input(self, name: str) -> Artifact:
         """The single artifact wired to input ``name``."""

@@ -4,6 +4,7 @@ Layout under the store root (``.armstone/`` by default)::
 
     artifacts/<key>/manifest.json + data files    finished artifacts, never modified in place
     units/<key>/<unit>/                           checkpoints of a stage still running or killed
+    memo/<stage>/<unit key>/                      units shared across a stage's artifacts (armstone.pipeline.memo)
     tmp/<key>.<pid>.<n>/                          staging of an artifact being written
     locks/<key>.lock                              one flock per key: one writer at a time
     pipelines/<pipeline>/<stage>.json             what each pipeline stage last resolved to
@@ -38,6 +39,7 @@ from typing import Any
 from armstone import __version__
 from armstone.pipeline.artifact import Artifact, ArtifactWriter, Units
 from armstone.pipeline.errors import StoreError
+from armstone.pipeline.memo import MEMO_LOCK, Memo
 from armstone.pipeline.fsutil import (
     NO_SPACE,
     NO_WRITE,
@@ -51,7 +53,7 @@ from armstone.pipeline.fsutil import (
 #: 2: xxh3-128 file hashes, checkpoint units folded in without their unit.json. 1 is still read.
 MANIFEST_SCHEMA = 2
 _READABLE_SCHEMAS = (1, 2)
-_SUBDIRS = ("artifacts", "units", "tmp", "locks", "pipelines", "trash")
+_SUBDIRS = ("artifacts", "units", "memo", "tmp", "locks", "pipelines", "trash")
 _counter = itertools.count()
 
 
@@ -189,6 +191,19 @@ class Store:
                         out.append((udir.relative_to(self.root).as_posix(), problem))
         return out
 
+    def check_memo(self) -> list[tuple[str, str]]:
+        """``(memo/<stage>/<key>, problem)`` for every committed memo entry whose files are damaged."""
+        from armstone.pipeline.artifact import Unit, verify_unit
+
+        out = []
+        for sdir in self.entries("memo"):
+            for edir in sorted(sdir.iterdir()) if sdir.is_dir() else []:
+                if edir.is_dir() and not edir.name.startswith(".") and (edir / "unit.json").exists():
+                    problem = verify_unit(Unit(sdir, edir.name))
+                    if problem is not None:
+                        out.append((edir.relative_to(self.root).as_posix(), problem))
+        return out
+
     def stage_of(self, key: str) -> str:
         """The stage that made ``key``, or ``"?"`` if its manifest cannot be read."""
         try:
@@ -305,6 +320,11 @@ class Store:
         self.writable(f"checkpoint {key[:12]}")
         with _os_errors(f"making the checkpoint folder of {key[:12]}"):
             return Units(self.root / "units" / key, warn=self.warn)
+
+    def memo(self, stage: str) -> Memo:
+        """The memo of stage kind ``stage``, shared by all its artifacts (:mod:`armstone.pipeline.memo`)."""
+        self.writable(f"keep the memo of {stage}")
+        return Memo(self.root / "memo" / stage, self.root / "locks" / MEMO_LOCK, warn=self.warn)
 
     def clear_units(self, key: str) -> None:
         shutil.rmtree(self.root / "units" / key, ignore_errors=True)

@@ -1,16 +1,23 @@
 """``artifacts gc``: remove what no pipeline's latest run uses, never what is in use.
 
 Nothing whose key's lock is held (a stage writing it, its checkpoints, its staging) and nothing
-named for a live process is touched; each such item comes back as kept, with the reason.
+named for a live process is touched; each such item comes back as kept, with the reason. A memo
+entry (``memo/<stage>/<key>``) goes when no kept artifact's manifest lists it, and none goes while
+a running stage holds the memo (:mod:`armstone.pipeline.memo`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import json
 import os
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from armstone.pipeline.memo import MEMO_LOCK, referenced
 from armstone.pipeline.store import Store
 
 
@@ -97,6 +104,7 @@ def collect(store: Store, keep: set[str], dry_run: bool = False) -> list[GcItem]
         entries = by_key[key]
         under_lock(key, [p for p, _ in entries if p.parent.name != "tmp"], check_pid=False)
         under_lock(key, [p for p, is_tmp in entries if is_tmp], check_pid=True)
+    items += _collect_memo(store, keep, remove)
     for p in store.entries("trash"):
         rel = p.relative_to(store.root).as_posix()
         pid = pid_of(p.name)
@@ -109,3 +117,39 @@ def collect(store: Store, keep: set[str], dry_run: bool = False) -> list[GcItem]
     if not dry_run:  # the size/mtime stamps of earlier versions are not used any more
         shutil.rmtree(store.root / "stamps", ignore_errors=True)
     return items
+
+
+def _collect_memo(store: Store, keep: set[str], remove: Callable[[Path], None]) -> list[GcItem]:
+    """Memo entries (``memo/<stage>/<key>``) that no kept artifact's manifest lists, and dead staging
+    of entries; all kept while a running stage holds the memo's lock."""
+    entries = [e for sdir in store.entries("memo") if sdir.is_dir() for e in sorted(sdir.iterdir())]
+    if not entries:
+        return []
+    items: list[GcItem] = []
+    fd = os.open(store.root / "locks" / MEMO_LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return [GcItem(e.relative_to(store.root).as_posix(), False, "in use: a running stage holds the memo")
+                    for e in entries]
+        used: set[tuple[str, str]] = set()
+        for key in sorted(keep):
+            with contextlib.suppress(OSError, ValueError, AttributeError, TypeError):
+                used |= referenced(json.loads((store.artifact_dir(key) / "manifest.json").read_text()))
+        for e in entries:
+            rel = e.relative_to(store.root).as_posix()
+            if e.name.startswith("."):
+                pid = pid_of(e.name)
+                if pid > 0 and pid_alive(pid):
+                    items.append(GcItem(rel, False, f"in use: process {pid} is alive"))
+                    continue
+            elif (e.parent.name, e.name) in used:
+                continue
+            remove(e)
+            items.append(GcItem(rel, True))
+        return items
+    finally:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)

@@ -311,7 +311,12 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     live = _live_view(cfg, model, task, robot)
     span = {L: float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers}
     todo = [L for L in layers if not ctx.units[f"layer{L}"].done]
-    jobs = [_LayerJob(run_settings, model, refs[L]) for L in todo]
+    memo = _memo_entries(ctx, run_settings, refs, layers, todo)
+    hits = [L for L in todo if L in memo and memo[L].done]
+    if hits:
+        ctx.log.info("layers %s: simulation reused from the memo (the same closed-loop inputs as an earlier run)",
+                     ", ".join(str(L) for L in hits))
+    jobs = [_LayerJob(run_settings, model, refs[L]) for L in todo if L not in hits]
     with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar, contextlib.ExitStack() as stack:
         if live is not None:
             stack.callback(live.close)
@@ -336,17 +341,23 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             unit = ctx.units[f"layer{L}"]
             reused = unit.done
             if not unit.done:
-                trace, diverged = next(results)  # in layer order: files and commits follow it
+                if L in hits:
+                    trace, diverged = _memo_load(memo[L])
+                    bar.advance(span[L])
+                else:
+                    trace, diverged = next(results)  # in layer order: files and commits follow it
+                    if not in_process:
+                        bar.advance(span[L])
+                    elif diverged is not None:
+                        bar.advance(max(span[L] - diverged[0], 0.0))
+                    if live is not None:
+                        live.end_layer(str(trace.meta.get("status", "complete")))
                 if diverged is not None:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
                                     L, diverged[0], diverged[1])
-                if not in_process:
-                    bar.advance(span[L])
-                elif diverged is not None:
-                    bar.advance(max(span[L] - diverged[0], 0.0))
-                if live is not None:
-                    live.end_layer(str(trace.meta.get("status", "complete")))
                 unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
+                if L in memo and not memo[L].done:
+                    walls["write_memo_s"] = _memo_store(memo[L], trace, diverged)
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(span[L])
@@ -358,11 +369,50 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
             m = unit.metrics
             ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
-                         " (reused from a checkpoint)" if reused else "", m.get("ee_mean_mm", float("nan")),
+                         " (reused from a checkpoint)" if reused else " (simulation reused from the memo)"
+                         if L in hits else "", m.get("ee_mean_mm", float("nan")),
                          m.get("ee_max_mm", float("nan")), (", diverged" if m.get("diverged") else "")
                          + (f", {m['fault_stops']:.0f} fault stop(s), {m['recoveries']:.0f} recovered"
                             if m.get("faults") else "") + (", stopped by a fault" if m.get("stopped") else ""))
     return metrics
+
+
+def _memo_entries(ctx: StageContext[SimulateConfig], run_settings, refs, layers: list[int], todo: list[int]):
+    """Each layer's memo entry (:mod:`armstone.stages.simulate_memo`), by layer; those of layers
+    resumed from a checkpoint are only referred to. None without a memo."""
+    if ctx.memo is None:
+        return {}
+    from armstone.stages.simulate_memo import layer_key
+
+    input_keys = {name: (art.key if art is not None else None)
+                  for name in ("task", "robot", "irm") for art in [ctx.inputs.get(name)]}
+    out = {}
+    for L in layers:
+        key = layer_key(STAGE.version, run_settings, refs[L], input_keys)
+        if L in todo:
+            out[L] = ctx.memo.get(key, label=f"layer{L}")
+        else:
+            ctx.memo.refer(key, label=f"layer{L}")
+    return out
+
+
+def _memo_load(entry):
+    """``(trace, diverged)`` of a layer from its memo entry, as the simulation returned them."""
+    from armstone.sim.trace_exact import load_result
+
+    return load_result(entry.dir)  # its files were re-hashed when the memo handed it out
+
+
+def _memo_store(entry, trace, diverged) -> float:
+    """Write a layer's simulation into its memo entry and commit it; the wall time it took, s."""
+    import time
+
+    from armstone.sim.trace_exact import save_result
+
+    t0 = time.perf_counter()
+    save_result(entry.dir, trace, diverged)
+    entry.commit()
+    return time.perf_counter() - t0
 
 
 def _live_view(cfg: SimulateConfig, model, task, robot):
