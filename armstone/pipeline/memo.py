@@ -9,7 +9,7 @@ to recompute), otherwise an empty entry to write and :meth:`MemoEntry.commit`. T
 stage's promise: the engine knows nothing of what it stands for.
 
 Layout: ``memo/<stage>/<key>/`` (files and ``unit.json``, as a unit), staged in
-``memo/<stage>/.<key>.tmp-<pid>``. Every artifact records the entries it used in its manifest
+``memo/<stage>/.<key>.<n>.tmp-<pid>``. Every artifact records the entries it used in its manifest
 (``memo``: ``key``, ``unit``, ``reused``), and ``artifacts gc`` keeps an entry while a kept
 artifact lists it. A running stage holds ``locks/memo.lock`` shared from its first use of the
 memo until its artifact is committed; ``gc`` touches no entry while any stage holds it.
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import itertools
 import os
 import shutil
 from collections.abc import Callable, Mapping
@@ -29,6 +30,7 @@ from armstone.pipeline.artifact import Unit, verify_unit
 
 #: The lock every stage using the memo holds shared, and ``gc`` takes exclusive (under ``locks/``).
 MEMO_LOCK = "memo.lock"
+_staged = itertools.count()
 
 
 class MemoEntry(Unit):
@@ -39,6 +41,8 @@ class MemoEntry(Unit):
 
     def __init__(self, root: Path, key: str, label: str) -> None:
         super().__init__(root, key)
+        if not self.done:  # its own staging folder: two writers of one key in one process do not share one
+            self.dir = root / f".{key}.{next(_staged)}.tmp-{os.getpid()}"
         self.key = key
         self.label = label
         self.reused = self.done
