@@ -29,6 +29,11 @@ layers, detected, and recovered from by re-planning the rest of the layer with t
 (the optional ``irm`` input and the smooth input's ``validity.json``; :mod:`armstone.sim.recovery`);
 a faulted layer's metrics add ``faults``, ``fault_stops``, ``recoveries``, ``detected_after_s``,
 ``seam_s_m``, ``ee_before_mm``, ``ee_after_mm`` and ``extruding_outside_region_share``.
+Each layer's simulation is also kept in the store's memo under a key of what its closed loop is
+handed (:mod:`armstone.stages.simulate_memo`): a run whose config differs from an earlier one only
+in what does not reach a layer's loop (another layer's faults, the log) does not simulate that
+layer again, and makes its files and metrics from the stored result, the same bytes as simulating
+it; the log says which layers were reused.
 """
 
 from __future__ import annotations

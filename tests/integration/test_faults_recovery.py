@@ -4,7 +4,8 @@ Layer 0 meets five faults one after another (e-stop, pose dropout, pose jump, fo
 and a slip burst of 30 cm, beyond the regions' 24 cm cap so it leaves its region wherever it
 happens). With recovery each is detected, the rest of the layer is re-planned with the real TCPP
 (OMPL), smoothing and regions, and the layer completes; without recovery the same faults leave
-it incomplete. Layer 1 has no fault: its simulated files are those of the run without any faults.
+it incomplete. Layer 1 has no fault: its simulated files are those of the run without any faults,
+and it is not simulated again (the stage finds its closed loop in the store's memo).
 (A base stall is left to pipelines/faults.yaml: on a layer whose base crawls at millimetres a
 second, a stall is only felt where its region is narrow, and this short task has no such spot.)
 """
@@ -131,6 +132,12 @@ def test_a_fault_in_layer_0_leaves_layer_1_as_without_faults(run):
     clean, faulted = _files(work, keys["sim-clean"], 1), _files(work, keys["sim-faults"], 1)
     assert len(clean) == 3 and clean == faulted
     assert _files(work, keys["sim-clean"], 0)["trace.npz"] != _files(work, keys["sim-faults"], 0)["trace.npz"]
+    # and it was not simulated again: sim-faults found layer 1's closed loop in the memo sim-clean filled
+    # (they differ in layer 0's faults and in the log, neither of which layer 1's loop is handed)
+    memo = {name: {u["unit"]: u["reused"] for u in json.loads(
+        (work / ".armstone" / "artifacts" / keys[name] / "manifest.json").read_text())["memo"]}
+        for name in ("sim-clean", "sim-faults")}
+    assert memo == {"sim-clean": {"layer0": False, "layer1": False}, "sim-faults": {"layer0": False, "layer1": True}}
 
 
 def test_the_log_and_the_report_show_the_faults(run):
