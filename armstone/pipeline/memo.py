@@ -39,8 +39,11 @@ class MemoEntry(Unit):
     ``label`` is what the stage calls it (``"layer1"``): the manifest and the log show it.
     """
 
-    def __init__(self, root: Path, key: str, label: str) -> None:
+    def __init__(self, root: Path, key: str, label: str, fresh: bool = False) -> None:
         super().__init__(root, key)
+        self.replaces = fresh and self.done
+        if self.replaces:
+            self.done, self.meta, self.unreadable = False, {}, None
         if not self.done:  # its own staging folder: two writers of one key in one process do not share one
             self.dir = root / f".{key}.{next(_staged)}.tmp-{os.getpid()}"
         self.key = key
@@ -49,16 +52,21 @@ class MemoEntry(Unit):
 
     def commit(self, metrics: Mapping[str, float] | None = None, timings: Mapping[str, float] | None = None,
                **meta: Any) -> None:
-        """Make the entry durable; if another run committed the same key meanwhile, keep theirs
-        (the key says both hold the same result) and drop this one."""
+        """Make the entry durable. If the entry was there already, a forced run's replaces it;
+        otherwise (another run committed the same key meanwhile) theirs is kept, since the key says
+        both hold the same result, and this one is dropped."""
+        if self.replaces and self.final.exists():
+            old = self.final.with_name(f".{self.key}.{next(_staged)}.old-{os.getpid()}")
+            os.replace(self.final, old)
+            shutil.rmtree(old, ignore_errors=True)
         try:
             super().commit(metrics, timings, label=self.label, **meta)
         except OSError as exc:
             if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST) or not (self.final / "unit.json").exists():
                 raise
             shutil.rmtree(self.dir, ignore_errors=True)
-            fresh = Unit(self.final.parent, self.key)
-            self.dir, self.done, self.meta = fresh.dir, True, fresh.meta
+            theirs = Unit(self.final.parent, self.key)
+            self.dir, self.done, self.meta = theirs.dir, True, theirs.meta
 
 
 class Memo:
@@ -72,12 +80,17 @@ class Memo:
         ``locks/memo.lock``: held shared from the first entry handed out until :meth:`close`.
     warn : callable
         Where a damaged entry is reported.
+    fresh : bool
+        Hand out no entry as done and replace those the stage commits (a forced run: ``--force``
+        means compute again, e.g. to time it).
     """
 
-    def __init__(self, root: Path, lock_path: Path, warn: Callable[[str], None] | None = None) -> None:
+    def __init__(self, root: Path, lock_path: Path, warn: Callable[[str], None] | None = None,
+                 fresh: bool = False) -> None:
         self.root = root
         self.lock_path = lock_path
         self.warn = warn or (lambda msg: None)
+        self.fresh = fresh
         self._fd: int | None = None
         self._handed: dict[str, MemoEntry] = {}
 
@@ -94,7 +107,7 @@ class Memo:
             raise ValueError(f"memo keys are plain names, got {key!r}")
         if key not in self._handed:
             self._hold()
-            entry = MemoEntry(self.root, key, label or key[:12])
+            entry = MemoEntry(self.root, key, label or key[:12], fresh=self.fresh)
             if entry.done:
                 problem = verify_unit(entry)
                 if problem is not None:

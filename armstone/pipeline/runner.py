@@ -280,7 +280,7 @@ class Runner:
         if done:
             self.reporter.info(f"          resuming {st.name}: {len(done)} unit(s) already done ({', '.join(done)})")
         staging = self.store.begin(d.key)
-        memo = self.store.memo(st.kind)
+        memo = self.store.memo(st.kind, fresh=d.reason == "forced")
         ctx = StageContext(
             name=st.name, config=st.config.model_copy(deep=True), inputs=inputs, out=staging.writer, units=units,
             progress=Progress(self.reporter), log=self.reporter.stage_logger(st.name),

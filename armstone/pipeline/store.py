@@ -321,10 +321,11 @@ class Store:
         with _os_errors(f"making the checkpoint folder of {key[:12]}"):
             return Units(self.root / "units" / key, warn=self.warn)
 
-    def memo(self, stage: str) -> Memo:
-        """The memo of stage kind ``stage``, shared by all its artifacts (:mod:`armstone.pipeline.memo`)."""
+    def memo(self, stage: str, fresh: bool = False) -> Memo:
+        """The memo of stage kind ``stage``, shared by all its artifacts (:mod:`armstone.pipeline.memo`);
+        ``fresh``: a forced run, which reuses no entry and replaces those it makes."""
         self.writable(f"keep the memo of {stage}")
-        return Memo(self.root / "memo" / stage, self.root / "locks" / MEMO_LOCK, warn=self.warn)
+        return Memo(self.root / "memo" / stage, self.root / "locks" / MEMO_LOCK, warn=self.warn, fresh=fresh)
 
     def clear_units(self, key: str) -> None:
         shutil.rmtree(self.root / "units" / key, ignore_errors=True)

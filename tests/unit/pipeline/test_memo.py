@@ -49,7 +49,7 @@ def squares_run(ctx: StageContext[SquaresConfig]) -> dict[str, float]:
 STAGE = StageDef(name="squares", version="1", config=SquaresConfig, run=squares_run)
 
 
-def _run(store: Store, tmp_path: Path, **config):
+def _run(store: Store, tmp_path: Path, force: bool = False, **config):
     model = SquaresConfig.model_validate(config)
     cj = model.model_dump(mode="json")
     material = key_material("squares", "1", cj, {}, {})
@@ -58,7 +58,8 @@ def _run(store: Store, tmp_path: Path, **config):
     p = Pipeline("test", tmp_path, tmp_path, "", {"squares": rs})
     executor = LocalExecutor(1)
     try:
-        d = Decision("squares", "squares", key, "missing", "new", "cached" if store.has(key) else "run")
+        d = (Decision("squares", "squares", key, "cached", "forced", "run") if force else
+             Decision("squares", "squares", key, "missing", "new", "cached" if store.has(key) else "run"))
         return Runner(store, Reporter(quiet=True, plain=True), executor).run_decided(p, rs, d, material, {})
     finally:
         executor.close()
@@ -154,3 +155,14 @@ def test_a_failed_stage_leaves_no_half_written_entry(store, tmp_path):
     finally:
         STAGE = saved
     assert list((store.root / "memo" / "squares").iterdir()) == []
+
+
+def test_a_forced_run_computes_every_entry_again_and_replaces_it(store, tmp_path):
+    _run(store, tmp_path, items=[2, 3], tag="a")
+    entry = store.root / "memo" / "squares" / _item_key(2)
+    (entry / "extra.txt").write_text("left by the old entry")
+    (entry / "unit.json").write_text((entry / "unit.json").read_text())  # still intact otherwise
+    b = _run(store, tmp_path, force=True, items=[2, 3], tag="a")
+    assert COMPUTED == [2, 3, 2, 3] and _reused(b) == {"item0": False, "item1": False}
+    assert not (entry / "extra.txt").exists() and store.check_memo() == []
+    assert [p.name for p in entry.parent.iterdir() if p.name.startswith(".")] == []
