@@ -33,6 +33,11 @@ NOT_IN_THE_LOOP = {
 }
 
 
+#: Blocks the stage derives from the stored result, never handed to the loop: the log, and issue 17's
+#: extruder model (bead-width metrics of the trace; where the block exists).
+DERIVED = ("log.", "extruder.")
+
+
 def _ref(layer: int, shift: float = 0.0) -> LayerReference:
     t = np.linspace(0.0, 10.0, 41)
     xyz = np.column_stack([0.85 + 0 * t, -0.1 + 0.03 * t + shift, np.full_like(t, 0.016 + 0.006 * layer)])
@@ -111,8 +116,8 @@ def test_every_key_that_reaches_the_loop_changes_the_layer_key():
     base = SimulateConfig().model_dump(mode="json")
     unchanged, tried = [], 0
     for path, v in _leaves(base):
-        if path.startswith(("log.", "faults.")):
-            continue  # the log: below; faults: their own tests
+        if path.startswith(DERIVED + ("faults.",)):
+            continue  # what is derived from the stored result: below; faults: their own tests
         results = [_changes_key(base, path, c) for c in _candidates(path, v)]
         results = [r for r in results if r is not None]
         tried += 1
@@ -128,12 +133,16 @@ def test_the_other_kinds_delays_reach_the_key_when_their_kind_is_used():
         assert _changes_key(base, f"delay.base_measurement_s.{kind}", 0.05)
 
 
-def test_log_settings_leave_the_layer_key_alone():
+def test_what_is_derived_from_the_stored_result_leaves_the_layer_key_alone():
     base = SimulateConfig().model_dump(mode="json")
+    tried = 0
     for path, v in _leaves(base):
-        if path.startswith("log.") and path != "log.start_time_utc":
+        if path.startswith(DERIVED) and path != "log.start_time_utc":
             for c in _candidates(path, v):
-                assert _changes_key(base, path, c) in (False, None), path
+                changed = _changes_key(base, path, c)
+                assert changed in (False, None), path
+                tried += changed is False
+    assert tried >= 10
     assert _changes_key(base, "log.start_time_utc", "2027-01-01T00:00:00Z") is False
 
 
