@@ -232,6 +232,9 @@ def artifacts_ls(json_out: JsonOpt = False, store: StoreOpt = None) -> None:
                                for r in rows], indent=2))
     else:
         artifacts_table(rows)
+        from armstone.cli_views import memo_lines
+
+        memo_lines(s.memo_sizes())
 
 
 @artifacts_app.command("show")

@@ -97,6 +97,13 @@ def artifacts_table(rows: list[dict[str, Any]]) -> None:
     _console().print(t)
 
 
+def memo_lines(sizes: dict[str, tuple[int, int]]) -> None:
+    """One line per stage with memo entries: how many, their size (``artifacts gc`` removes those
+    no kept artifact lists)."""
+    for stage, (n, size) in sorted(sizes.items()):
+        _console().print(f"memo of {stage}: {n} unit(s) shared across its artifacts, {_size(size)}", markup=False)
+
+
 def verify_lines(results: list[tuple[str, str, list[str]]], units: list[tuple[str, str]], root: Path) -> None:
     """``ok`` or ``DAMAGED`` per artifact with every damaged file, then damaged checkpoints."""
     for key, stage, problems in results:

@@ -204,6 +204,17 @@ class Store:
                         out.append((edir.relative_to(self.root).as_posix(), problem))
         return out
 
+    def memo_sizes(self) -> dict[str, tuple[int, int]]:
+        """Per stage, how many memo entries the store holds and their bytes (not verified)."""
+        out = {}
+        for sdir in self.entries("memo"):
+            entries = [e for e in sorted(sdir.iterdir()) if e.is_dir() and not e.name.startswith(".")] \
+                if sdir.is_dir() else []
+            if entries:
+                out[sdir.name] = (len(entries), sum(p.stat().st_size for e in entries for p in e.rglob("*")
+                                                    if p.is_file()))
+        return out
+
     def stage_of(self, key: str) -> str:
         """The stage that made ``key``, or ``"?"`` if its manifest cannot be read."""
         try:

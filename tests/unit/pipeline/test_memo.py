@@ -166,3 +166,15 @@ def test_a_forced_run_computes_every_entry_again_and_replaces_it(store, tmp_path
     assert COMPUTED == [2, 3, 2, 3] and _reused(b) == {"item0": False, "item1": False}
     assert not (entry / "extra.txt").exists() and store.check_memo() == []
     assert [p.name for p in entry.parent.iterdir() if p.name.startswith(".")] == []
+
+
+def test_artifacts_ls_and_verify_show_the_memo(store, tmp_path, capsys):
+    from armstone.cli import main
+
+    _run(store, tmp_path, items=[2, 3], tag="a")
+    assert store.memo_sizes()["squares"][0] == 2
+    assert main(["artifacts", "ls", "--store", str(store.root)]) == 0
+    assert "memo of squares: 2 unit(s)" in capsys.readouterr().out
+    (store.root / "memo" / "squares" / _item_key(3) / "square.txt").write_text("10")
+    assert main(["artifacts", "verify", "--all", "--store", str(store.root)]) == 1
+    assert f"memo/squares/{_item_key(3)}" in capsys.readouterr().out
