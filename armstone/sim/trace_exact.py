@@ -5,7 +5,8 @@ simulate stage's metrics and files come from the float64 trace the loop made. :f
 keeps every field at its own dtype (and whether and where the layer diverged), and
 :func:`load_result` gives back a trace equal to it, field for field and bit for bit: what the
 stage derives from it (files, metrics) is then the same as from the simulation itself. Wall-clock
-fields go to their own timings file, as in ``trace.npz``.
+fields go to their own timings file, as in ``trace.npz``. ``meta`` keeps its keys' order (the
+MCAP log's metadata prints a fault's record as it is ordered).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def save_result(directory: Path, trace: SimTrace, diverged: tuple[float, str] | 
     arrays = {name: np.asarray(getattr(trace, name)) for name in _ARRAYS if name not in WALL_CLOCK}
     meta = {k: v for k, v in trace.meta.items() if k not in TIMING_META}
     arrays.update(layer=np.asarray(trace.layer, dtype=np.int64), barrier_names=np.asarray(json.dumps(trace.barrier_names)),
-                  meta=np.asarray(json.dumps(meta, sort_keys=True)), format=np.asarray(FORMAT),
+                  meta=np.asarray(json.dumps(meta)), format=np.asarray(FORMAT),
                   diverged=np.asarray(json.dumps(None if diverged is None else [float(diverged[0]), str(diverged[1])])))
     with (directory / RESULT_FILE).open("wb") as f:
         np.savez_compressed(f, **arrays)

@@ -83,6 +83,15 @@ def test_the_reused_layer_gives_the_files_and_metrics_of_a_run_without_the_memo(
     assert set(faulted.timings) == set(fresh.timings) - {"layer1.write_memo_s"}  # the reused layer wrote none
 
 
+def test_a_reused_faulted_layer_gives_the_same_files(runs):
+    tmp, store, inputs, _, faulted, _ = runs
+    before, results = _files(faulted), _results(faulted)
+    store.discard(faulted.key)
+    again = run_stage(_stage(), _config(faults=FAULT0), inputs, tmp, store=store)
+    assert again.key == faulted.key and _reused(again) == {"layer0": True, "layer1": True}
+    assert _files(again) == before and _results(again) == results  # the faults' records in the log too
+
+
 @pytest.mark.parametrize("change", [{"seed": 4}, {"mpc": {"mode": "hybrid", "ee_position_weight": 300.0}}],
                          ids=["seed", "mpc"])
 def test_a_seed_or_mpc_change_simulates_every_layer_again(runs, change):
