@@ -24,7 +24,8 @@ from typing import Any
 
 from armstone.pipeline.keys import stage_key
 
-#: Bump when the meaning of a layer key changes; every layer key changes with it.
+#: Bump when the meaning of a layer key, or the layout of what an entry stores (armstone.sim.trace_exact), changes:
+#: every layer key changes with it.
 MEMO_SCHEMA = 1
 
 
