@@ -145,7 +145,7 @@ class MPCSettings:
         ge=0,
         doc="clearance the barrier keeps between the nozzle tip and the print's top, m (chosen here: what the "
         "MPC's kinematic model does not see of the true nozzle: the arm's sag at full stretch, about 4 mm "
-        "(paper Sec. V; armstone.sim.arm_errors.ArmSag), and the xArm's jitter, up to about 2 mm; on "
+        "(paper Sec. V; armstone.sim.plant_settings.ArmSag), and the xArm's jitter, up to about 2 mm; on "
         "pipelines/smoke.yaml the true nozzle came 5.6 mm below its path at worst, 10 mm lift, 4.36 mm least clearance)",
     )
     print_clearance_activation_m: float = setting(

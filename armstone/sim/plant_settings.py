@@ -146,6 +146,7 @@ class ArmSag:
     def tilt(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[np.ndarray, float]:
         """Axis (3,) and angle, rad, of the nozzle's tilt (a world-frame rotation); angle 0 when off."""
         import numpy as np  # here, not at the top: the ``errors.sag`` config loads without numpy
+
         if not self.enabled or self.max_tilt_rad == 0.0:
             return np.array([1.0, 0.0, 0.0]), 0.0
         frac, dx, dy = self._fraction(world2arm_xy, nozzle_xy)

@@ -1,7 +1,7 @@
 """The simulate stage's ``faults:`` block: events to inject, their detection, the recovery.
 
-Each block is derived from the domain's settings (:class:`armstone.sim.faults.FaultEvent`,
-:class:`armstone.sim.fault_detect.DetectionSettings`, :class:`armstone.sim.recovery.RecoverySettings`),
+Each block is derived from the domain's settings (:class:`armstone.sim.fault_settings.FaultEvent`,
+:class:`armstone.sim.fault_settings.DetectionSettings`, :class:`armstone.sim.fault_settings.RecoverySettings`),
 which hold every default, unit, bound and source. No events (the default) is the simulation
 without faults, file for file. A recovery re-plans with the plan's inputs: the stage's ``irm``
 input (the reachability map) and the smooth input's ``validity.json``.

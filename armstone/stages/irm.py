@@ -45,7 +45,7 @@ class AgreementConfig(StageConfig):
     seed: int = Field(1, description="seed of the point sampler")
 
 
-#: Map settings (armstone.reach.build.MapSettings documents each, with its source), plus the figures'
+#: Map settings (armstone.reach.map_settings.MapSettings documents each, with its source), plus the figures'
 #: slice heights and the agreement check.
 IrmConfig = config_model(
     MapSettings, "IrmConfig", __name__,

@@ -20,7 +20,7 @@ from armstone.pipeline.units import Metres
 from armstone.plan.smooth_settings import SmoothSettings
 
 
-#: Shortcut, relax and time-stamping (armstone.plan.smoothing.SmoothSettings documents each, with its
+#: Shortcut, relax and time-stamping (armstone.plan.smooth_settings.SmoothSettings documents each, with its
 #: source), plus the seed, the clearance report and the plot.
 SmoothConfig = config_model(
     SmoothSettings, "SmoothConfig", __name__, doc="Shortcut, relax and time-stamping of the base paths.",

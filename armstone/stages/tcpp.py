@@ -61,7 +61,7 @@ class ValidityConfig(StageConfig):
 #: RRT* (armstone.plan.tcpp_settings.TcppSettings documents each key, with its source).
 PlannerConfig = config_model(TcppSettings, "PlannerConfig", __name__,
                              doc="RRT* in OMPL over the chart s x q x psi (see armstone.plan.space).")
-#: The transits (armstone.plan.transit.TransitSettings); their motion-check steps are validity's.
+#: The transits (armstone.plan.transit_settings.TransitSettings); their motion-check steps are validity's.
 TransitConfig = config_model(TransitSettings, "TransitConfig", __name__,
                              doc="The drive between layers: SE(2), the print so far as obstacle.",
                              exclude=("resolution_m", "resolution_rad"))
