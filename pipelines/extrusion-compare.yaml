@@ -1,10 +1,11 @@
 # The bead's width with the extruder's flow fixed and coupled to the nozzle's speed (issue 17), on
-# the smoke task (the bowtie's band and infill, two short layers; the bowtie itself takes hours
-# here). The extruder (armstone/sim/extrusion.py) does not move the robot, so the three simulations
-# are the same closed loop and differ only in the flow and the bead it lays: compare
-# layer<L>.bead_width_std_mm and the under- and over-extruded shares in the report.
+# the smoke task (the bowtie's band and infill, two short layers). The extruder
+# (armstone/sim/extrusion.py) does not move the robot, so the four simulations are the same closed
+# loop and differ only in the flow and the bead it lays: compare layer<L>.bead_width_std_mm and the
+# under- and over-extruded shares in the report (or every flow from one run's traces:
+# scripts/bead_widths.py RUN/simulate).
 name: extrusion-compare
-description: smoke with the extruder's flow fixed, coupled to the measured nozzle speed, and ideally coupled
+description: smoke with the extruder's flow fixed, coupled to the MPC's planned nozzle speed, to the measured one, and ideally coupled
 stages:
   task:
     uses: slice
@@ -28,7 +29,7 @@ stages:
     uses: regions
     inputs: {smooth: smooth, task: task, irm: irm, robot: robot}
     config: configs/tcpp/regions.yaml
-  sim-coupled:                     # the default extruder: smoke.yaml's simulate
+  sim-plan:                        # the default extruder (coupled_plan): smoke.yaml's simulate
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions}
     config:
@@ -36,6 +37,15 @@ stages:
       - {include: configs/mpc/default.yaml, at: mpc}
       - {include: configs/mpc/hybrid.yaml, at: mpc}
       - {include: configs/sim/localisation/external.yaml, at: localisation}
+  sim-coupled:
+    uses: simulate
+    inputs: {task: task, robot: robot, smooth: smooth, regions: regions}
+    config:
+      - configs/sim/default.yaml
+      - {include: configs/mpc/default.yaml, at: mpc}
+      - {include: configs/mpc/hybrid.yaml, at: mpc}
+      - {include: configs/sim/localisation/external.yaml, at: localisation}
+      - {log: {mcap: false}, extruder: {flow: coupled}}
   sim-fixed:
     uses: simulate
     inputs: {task: task, robot: robot, smooth: smooth, regions: regions}
@@ -54,6 +64,9 @@ stages:
       - {include: configs/mpc/hybrid.yaml, at: mpc}
       - {include: configs/sim/localisation/external.yaml, at: localisation}
       - {log: {mcap: false}, extruder: {flow: coupled_ideal}}
+  eval-plan:
+    uses: evaluate
+    inputs: {task: task, simulate: sim-plan, regions: regions, smooth: smooth}
   eval-coupled:
     uses: evaluate
     inputs: {task: task, simulate: sim-coupled, regions: regions, smooth: smooth}
@@ -66,8 +79,8 @@ stages:
   report:
     uses: report
     inputs:
-      evaluations: [eval-coupled, eval-fixed, eval-ideal]
-      simulations: [sim-coupled, sim-fixed, sim-ideal]
+      evaluations: [eval-plan, eval-coupled, eval-fixed, eval-ideal]
+      simulations: [sim-plan, sim-coupled, sim-fixed, sim-ideal]
       task: [task]
       tcpp: [plan]
       smooth: [smooth]

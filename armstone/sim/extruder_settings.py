@@ -8,7 +8,7 @@ from typing import Literal, get_args
 
 from armstone.settings import check_settings, setting
 
-FlowMode = Literal["fixed", "coupled", "coupled_ideal"]
+FlowMode = Literal["fixed", "coupled", "coupled_plan", "coupled_ideal"]
 
 
 @dataclass(frozen=True)
@@ -17,11 +17,12 @@ class ExtruderSettings:
 
     enabled: bool = setting(True, doc="model the extruder and measure the bead's width per layer")
     flow: FlowMode = setting(
-        "coupled",
+        "coupled_plan",
         doc="'fixed': the design flow while extruding; 'coupled': the flow follows the nozzle speed as measured "
         "(plus the reference's scheduled change), with a feed-forward for the extruder's lag and dead time; "
-        "'coupled_ideal': the same from the true future speed (an exact plan) (chosen here: coupled, what a "
-        "controller can do from its measurements, issue 17)",
+        "'coupled_plan': the same from the nozzle speed the MPC's plan in force predicts a dead time ahead; "
+        "'coupled_ideal': the same from the true future speed (an oracle) (chosen here: coupled_plan, what the "
+        "robot's controller can do from its own plan, issue 17)",
     )
     tau_s: float = setting(
         0.3, unit="s", gt=0,

@@ -14,7 +14,7 @@ that stops lays a blob in one bin rather than dividing by a zero speed). The pat
 nozzle's, smoothed over ``path_window_s`` (the bead's centreline: the tip's tick-by-tick jitter
 does not lengthen the bead).
 
-Three commands (``flow``); the two coupled ones have a feed-forward for the extruder, commanded a
+Four commands (``flow``); the three coupled ones have a feed-forward for the extruder, commanded a
 dead time ahead through the lag's exact inverse (``Q_cmd = (y(t + delay + dt) - a y(t + delay)) / (1 - a)``,
 ``a = exp(-dt / tau)``, so the delivered flow is the wanted ``y``; a negative command retracts, as a
 pressure advance does, and no material flows back):
@@ -25,9 +25,14 @@ pressure advance does, and no material flows back):
   it: measured now (trailing averages of the true tip over ``path_window_s``, so it describes a
   moment ``path_window_s`` back), plus the change of the reference's speed from that moment to a
   dead time ahead (the schedule is known in advance; a stick-slip of the base is not);
+- ``coupled_plan`` (the default): ``y = w0 h v`` with ``v`` the nozzle speed the MPC's policy in
+  force at each tick plans a dead time ahead (and a tick later, for the lag's inverse), read in the
+  loop (the trace's ``nozzle_speed_plan``, :mod:`armstone.control.planned_speed`): what the robot's
+  controller can command, causally. It knows the corners and turns the MPC plans for, not what the
+  plant does unannounced (a stick-slip of the base, the arm's jitter);
 - ``coupled_ideal``: ``y = w0 h v`` with the true speed along the bead a dead time ahead, as if the
-  controller knew it exactly (a stand-in for the MPC's plan, which predicts the nozzle over its
-  horizon, taken as exact): the best the coupling can do, not what prediction errors would leave.
+  controller knew it exactly (an oracle, the plan taken as exact): the best the coupling can do,
+  not what prediction errors would leave.
 
 Per layer (``bead_width_*``, mm, over the bins of the extruded path): mean, std, min, max, and the
 shares of path more than ``tolerance`` under (``bead_under_share``) and over
@@ -73,12 +78,14 @@ def _earlier(x: np.ndarray, ticks: int) -> np.ndarray:
 
 def flow_command(t_s: np.ndarray, extruding: np.ndarray, s: ExtruderSettings, width_m: float, height_m: float,
                  design_speed_mps: float, speed_mps: np.ndarray | None = None, measured_mps: np.ndarray | None = None,
-                 measured_lag_ticks: int = 0, reference_mps: np.ndarray | None = None) -> np.ndarray:
+                 measured_lag_ticks: int = 0, reference_mps: np.ndarray | None = None,
+                 plan_mps: np.ndarray | None = None) -> np.ndarray:
     """The flow command at each tick, m^3/s (shape as ``t_s``).
 
     ``speed_mps``: the nozzle's true speed along the bead (``coupled_ideal``); ``measured_mps``: what
     the controller measures of it at each tick, describing the moment ``measured_lag_ticks`` earlier,
-    and ``reference_mps``: the reference's speed (``coupled``).
+    and ``reference_mps``: the reference's speed (``coupled``); ``plan_mps`` (n, 2): the speed the
+    plan in force at each tick predicts a dead time ahead and a tick after that (``coupled_plan``).
     """
     dt = float(np.median(np.diff(t_s))) if len(t_s) > 1 else 0.01
     area = width_m * height_m
@@ -86,7 +93,14 @@ def flow_command(t_s: np.ndarray, extruding: np.ndarray, s: ExtruderSettings, wi
         return np.where(extruding, area * design_speed_mps, 0.0)
     d = int(round(s.delay_s / dt))
     alpha = float(np.exp(-dt / s.tau_s))
-    if s.flow == "coupled_ideal":
+    if s.flow == "coupled_plan":
+        if plan_mps is None or not np.isfinite(plan_mps).any():
+            raise ValueError("flow 'coupled_plan' needs the planned nozzle speed, and the trace records none "
+                             "(simulated before simulate version 10, or without the MPC): use another flow")
+        v = np.nan_to_num(np.asarray(plan_mps, dtype=np.float64))
+        now = area * np.where(_shift(extruding.astype(float), d) > 0.5, v[:, 0], 0.0)
+        nxt = area * np.where(_shift(extruding.astype(float), d + 1) > 0.5, v[:, 1], 0.0)
+    elif s.flow == "coupled_ideal":
         now = area * _shift(np.where(extruding, speed_mps, 0.0), d)  # the flow wanted a dead time ahead
         nxt = _shift(now, 1)
     else:  # the speed a dead time ahead: measured now, plus the change the reference schedules meanwhile
@@ -156,7 +170,8 @@ def bead_width_metrics(trace, s: ExtruderSettings, width_m: float, height_m: flo
     measured = _trailing_average(np.concatenate([[0.0], np.linalg.norm(np.diff(causal, axis=0), axis=1) / dt]), n)
     ref_speed = np.concatenate([[0.0], np.diff(trace.s_m) / dt])
     q_cmd = flow_command(t, trace.extruding, s, width_m, height_m, design_speed_mps, speed_mps=speed,
-                         measured_mps=measured, measured_lag_ticks=n - 1, reference_mps=ref_speed)
+                         measured_mps=measured, measured_lag_ticks=n - 1, reference_mps=ref_speed,
+                         plan_mps=getattr(trace, "nozzle_speed_plan", None))
     q = extrude(t, q_cmd, s)
     ext = trace.extruding
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ext.astype(np.int8), [0]])))

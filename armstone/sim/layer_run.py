@@ -57,6 +57,9 @@ class LayerRunSettings:
     replan : ReplanSource or None
         Where a recovery's re-plan reads the task, map and robot (None: no re-plan, a detected
         fault stops the layer).
+    planned_speed_ahead_s : float or None
+        Record the nozzle speed the MPC's plan in force predicts this far ahead each tick (the
+        extruder's dead time; the trace's ``nozzle_speed_plan``); None: not recorded.
     """
 
     seed: int
@@ -79,6 +82,7 @@ class LayerRunSettings:
     error_sources: tuple[str, ...]
     faults: Any = None
     replan: ReplanSource | None = None
+    planned_speed_ahead_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -131,7 +135,8 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
         s = run.mpc
         controller = mpc_controller_for_layer(model, s, ref, s.region_frame, latency=run.latency,
                                               base_rate_hz=run.drive.rate_hz,
-                                              compute_from_solve_time=run.compute_measured)
+                                              compute_from_solve_time=run.compute_measured,
+                                              planned_speed_ahead_s=run.planned_speed_ahead_s)
         meta = run_meta(s.mode, run.localisation.kind, run.seed, s.region_frame, list(run.error_sources),
                         s.delay_compensation)
         if run.faults is not None:
@@ -159,7 +164,8 @@ def _run_faulted(run: LayerRunSettings, model, ref: LayerReference, plant, loc, 
 
     def make_controller(r: LayerReference):
         return mpc_controller_for_layer(model, s, r, s.region_frame, latency=run.latency,
-                                        base_rate_hz=run.drive.rate_hz, compute_from_solve_time=run.compute_measured)
+                                        base_rate_hz=run.drive.rate_hz, compute_from_solve_time=run.compute_measured,
+                                        planned_speed_ahead_s=run.planned_speed_ahead_s)
 
     return run_faulted_layer(ref, model, plant, loc, make_controller, faults, run.faults,
                              _replanner(run, ref), mpc_rate_hz=run.mpc_rate_hz, max_ee_error_m=run.max_ee_error_m,

@@ -11,7 +11,10 @@ controller at its own rate (50 Hz, :class:`~armstone.sim.base_drive.HolonomicBas
 in whole ticks, rounded up (:class:`armstone.control.delay.LoopLatency`). With every delay zero
 the loop is the undelayed one, bit for bit.
 
-The trace records the truth at the start of each tick with the command *sent* during it.
+The trace records the truth at the start of each tick with the command *sent* during it. A
+controller with a ``planned_nozzle_speed(policy, t)`` (the MPC adapter, when asked) also has the
+nozzle speed the policy in force plans ahead recorded each tick (``nozzle_speed_plan``: what the
+extruder's flow is commanded from, :mod:`armstone.sim.extrusion`).
 
 The loop stops with :class:`~armstone.sim.errors.SimulationDiverged`, carrying the trace so far,
 when the input or the state is not finite, the controller raises, or the true end-effector error
@@ -88,6 +91,7 @@ class _Record:
         self.solve_time = np.full(n, np.nan)
         self.iterations = np.zeros(n, dtype=np.int64)
         self.solved = np.zeros(n, dtype=bool)
+        self.speed_plan = np.full((n, 2), np.nan)
         self.limit_hits = 0
         self.waits: list[int] = []  # compute delay of each solve after the first, ticks
         self.meta = meta
@@ -119,7 +123,7 @@ class _Record:
             base_vel_true=self.base_vel[sl], q=self.q[sl], u_cmd=self.u[sl], ee_ref=tl.ee_ref[sl],
             ee_true=self.ee[sl], extruding=tl.extruding[sl], barrier=self.barrier[sl],
             barrier_names=self.barrier_names, mpc_update=self.solved[sl], solve_time_s=self.solve_time[sl],
-            iterations=self.iterations[sl], meta=m,
+            iterations=self.iterations[sl], nozzle_speed_plan=self.speed_plan[sl], meta=m,
         )
 
 
@@ -243,6 +247,7 @@ def run_layer(
     sensing = _Sensing(rec, lat.base_measurement, lat.arm_measurement)
     actuation = _Actuation(rec, lat.base_actuation, lat.arm_actuation)
     progress = _Progress(on_progress, progress_every_s)
+    planned_speed = getattr(controller, "planned_nozzle_speed", None)
     times = t_grid.tolist()
     isfinite = math.isfinite
     for k in range(n):
@@ -252,6 +257,8 @@ def run_layer(
         if not isfinite(float(x_read.sum())):
             raise diverged(k, f"NaN or infinity in the state estimate x = {np.round(x_read, 4).tolist()}", k + 1)
         policy = schedule.in_force(k, t, x_read)
+        if planned_speed is not None:
+            rec.speed_plan[k] = planned_speed(policy, t)
         try:
             u = np.asarray(policy.evaluate(t, x_read), dtype=np.float64)
         except ArmstoneError as exc:

@@ -42,11 +42,16 @@ class MPCController:
     compute_from_solve_time : bool
         The compute delay the prediction assumes is the last solve's wall time (rounded up to a
         tick), as the loop then applies it; otherwise ``predictor.latency.compute``.
+    planned_speed : armstone.control.planned_speed.PlannedNozzleSpeed, optional
+        The nozzle speed the policy in force plans ahead, recorded by the loop each tick
+        (:meth:`planned_nozzle_speed`; the extruder's ``coupled_plan`` flow reads it); None: not recorded.
     """
 
     def __init__(self, mpc, reference, barrier_names: tuple[str, ...] = BARRIER_NAMES, predictor=None,
-                 compute_from_solve_time: bool = False) -> None:
+                 compute_from_solve_time: bool = False, planned_speed=None) -> None:
         self.mpc = mpc
+        if planned_speed is not None:
+            self.planned_nozzle_speed = planned_speed  # policy, t -> speeds (the loop records them)
         self.reference = reference
         self.barrier_names = barrier_names
         self.predictor = predictor
@@ -90,7 +95,8 @@ class MPCController:
 
 
 def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", latency=None,
-                             base_rate_hz: float | None = None, compute_from_solve_time: bool = False) -> MPCController:
+                             base_rate_hz: float | None = None, compute_from_solve_time: bool = False,
+                             planned_speed_ahead_s: float | None = None) -> MPCController:
     """A fresh whole-body MPC on ``model`` tracking one layer.
 
     Parameters
@@ -108,6 +114,9 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
         Rate at which the base controller samples its command (see ``DelayPredictor``).
     compute_from_solve_time : bool
         See :class:`MPCController`.
+    planned_speed_ahead_s : float, optional
+        Record the nozzle speed the plan in force predicts this far ahead and a tick later
+        (the extruder's dead time: the trace's ``nozzle_speed_plan``); needs ``latency`` (its tick).
     """
     from armstone.control.mpc import WholeBodyMPC
     from armstone.control.reference import MPCReference
@@ -125,4 +134,13 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
         from armstone.control.delay import DelayPredictor
 
         predictor = DelayPredictor(latency, model.n_joints, base_rate_hz)
-    return MPCController(mpc, reference, predictor=predictor, compute_from_solve_time=compute_from_solve_time)
+    planned = None
+    if planned_speed_ahead_s is not None:
+        from armstone.control.planned_speed import PlannedNozzleSpeed
+
+        if latency is None:
+            raise ValueError("planned_speed_ahead_s needs the loop's latency (its tick)")
+        dt = latency.dt_s
+        planned = PlannedNozzleSpeed(mpc.kin, (planned_speed_ahead_s, planned_speed_ahead_s + dt), dt)
+    return MPCController(mpc, reference, predictor=predictor, compute_from_solve_time=compute_from_solve_time,
+                         planned_speed=planned)

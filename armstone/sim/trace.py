@@ -26,9 +26,10 @@ import numpy as np
 
 from armstone.io.artifact_files import LayerFile, open_npz
 
-FORMAT = "armstone.sim.trace/4"
-#: Formats still read: /3 stored every float as float64; /2 also held the wall-clock fields
+FORMAT = "armstone.sim.trace/5"
+#: Formats still read: /4 had no ``nozzle_speed_plan`` (read as NaN); /3 stored every float as float64; /2 also held the wall-clock fields
 #: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
+_FORMAT_V4 = "armstone.sim.trace/4"
 _FORMAT_V3 = "armstone.sim.trace/3"
 _FORMAT_V2 = "armstone.sim.trace/2"
 _FORMAT_V1 = "armstone.sim.trace/1"
@@ -48,7 +49,7 @@ TIMING_META = ("wall_time_s", "cpu_time_s", "replan_time_s", "replan_time_max_s"
 #: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
 #: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated).
 FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
-           "ee_ref", "ee_true", "barrier")
+           "ee_ref", "ee_true", "barrier", "nozzle_speed_plan")
 
 #: Array fields and their trailing shapes (``None`` is the barrier count, known per trace).
 _ARRAYS: dict[str, tuple[int | None, ...]] = {
@@ -69,6 +70,7 @@ _ARRAYS: dict[str, tuple[int | None, ...]] = {
     "mpc_update": (),
     "solve_time_s": (),
     "iterations": (),
+    "nozzle_speed_plan": (2,),
 }
 
 
@@ -123,6 +125,10 @@ class SimTrace(LayerFile):
         everywhere when the trace was read without its timings file.
     iterations : ndarray of int, shape (n,)
         Solver iterations of the solve made at this sample; 0 where ``mpc_update`` is False.
+    nozzle_speed_plan : ndarray, shape (n, 2)
+        The nozzle's speed in the x-y plane that the policy in force at this sample plans an
+        extruder dead time ahead and a tick after that, m/s (the MPC's nominal trajectory,
+        :mod:`armstone.control.planned_speed`); NaN where not recorded (default: everywhere).
     meta : dict
         JSON-able facts: ``mode``, ``localisation``, ``seed``, ``status`` (``"complete"`` or
         ``"diverged"``), ``message`` (what diverged), ``wall_time_s`` and ``cpu_time_s`` (the
@@ -153,10 +159,13 @@ class SimTrace(LayerFile):
     mpc_update: np.ndarray
     solve_time_s: np.ndarray
     iterations: np.ndarray
+    nozzle_speed_plan: np.ndarray | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.t_s))
+        if self.nozzle_speed_plan is None:
+            self.nozzle_speed_plan = np.full((n, 2), np.nan)
         for name, tail in _ARRAYS.items():
             arr = np.asarray(getattr(self, name))
             if name == "barrier":
@@ -278,7 +287,7 @@ class SimTrace(LayerFile):
         """
         with open_npz(Path(path), cls.WHAT) as data:
             fmt = str(data["format"]) if "format" in data.files else None
-            if fmt not in (FORMAT, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
+            if fmt not in (FORMAT, _FORMAT_V4, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
             if fmt == _FORMAT_V1:
                 kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS
@@ -295,7 +304,7 @@ class SimTrace(LayerFile):
         n = len(kwargs["t_s"])
         for name in WALL_CLOCK:
             kwargs.setdefault(name, np.full(n, np.nan))
-        if fmt in (FORMAT, _FORMAT_V3):
+        if fmt in (FORMAT, _FORMAT_V4, _FORMAT_V3):
             if timings_path is not None and Path(timings_path).is_file():
                 with open_npz(Path(timings_path), cls.WHAT) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:

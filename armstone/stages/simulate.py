@@ -221,6 +221,8 @@ def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSett
         mpc=cfg.mpc.to_settings(), mpc_rate_hz=cfg.mpc_rate_hz, max_ee_error_m=cfg.max_ee_error_m,
         q_start=cfg.q_start, start_ik_seeds=cfg.start_ik_seeds, start_ik_restarts=cfg.start_ik_restarts,
         start_branch=start_branch, error_sources=tuple(name for name, block in e if block.enabled),
+        # the plan's nozzle speed a dead time ahead, recorded for the extruder's coupled_plan flow
+        planned_speed_ahead_s=cfg.extruder.delay_s if cfg.extruder.enabled else None,
     )
 
 
@@ -395,7 +397,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="9",  # 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="10",  # 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={

@@ -19,6 +19,7 @@ class _Trace:
     ee_true: np.ndarray
     extruding: np.ndarray
     s_m: np.ndarray
+    nozzle_speed_plan: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -67,6 +68,53 @@ def test_coupled_flow_follows_the_nozzle_and_fixed_flow_does_not():
         assert std[period]["coupled_ideal"] < 0.5 * std[period]["fixed"]
     assert std[6.0]["coupled"] < 0.75 * std[6.0]["fixed"]
     assert std[1.5]["coupled"] > std[1.5]["coupled_ideal"]
+
+
+def _planned(speed: np.ndarray, ahead_s: float = 0.1) -> np.ndarray:
+    """What the plan in force records each tick: ``speed`` a dead time ahead and a tick later."""
+    d = int(round(ahead_s / DT))
+    ahead = np.concatenate([speed[d:], np.full(d + 1, speed[-1])])
+    return np.column_stack([ahead[:len(speed)], ahead[1:len(speed) + 1]])
+
+
+def test_the_planned_flow_follows_a_corner_the_plan_slows_for_and_not_a_slip_it_cannot_know():
+    """A corner: the MPC plans the nozzle down to 30 % of the print speed for 1.2 s, and the nozzle
+    does so; the flow from the plan lays the design width through it as the oracle does. A stick-slip:
+    the plan expects the print speed throughout (nothing in it knows the base will stick), so the
+    flow from the plan is the fixed flow and no better; only the oracle follows it."""
+    t = np.arange(0, 30.0, DT)
+    phase = np.mod(t, 4.0)
+    dip = np.where((phase > 1.0) & (phase < 2.2), 0.5 * (1 - np.cos(2 * np.pi * (phase - 1.0) / 1.2)), 0.0)
+    corner = V0 * (1.0 - 0.7 * dip)
+    tr = _trace(corner)
+    tr.nozzle_speed_plan = _planned(corner)
+    std = {f: bead_width_metrics(tr, ExtruderSettings(flow=f), W, H, V0)["bead_width_std_mm"]
+           for f in ("fixed", "coupled_plan", "coupled_ideal")}
+    assert std["coupled_plan"] < 0.5 * std["fixed"]
+    assert std["coupled_plan"] < 1.5 * std["coupled_ideal"] + 0.02
+    # the plan read exactly the extruder's dead time (0.1 s) ahead lays the most even bead: read
+    # nearer (0: the planned speed now) or further ahead, the flow answers early or late
+    off = {a: bead_width_metrics(replace(tr, nozzle_speed_plan=_planned(corner, a)),
+                                 ExtruderSettings(flow="coupled_plan"), W, H, V0)["bead_width_std_mm"]
+           for a in (0.0, 0.05, 0.15, 0.2)}
+    assert min(off.values()) > std["coupled_plan"] and off[0.0] > 1.25 * std["coupled_plan"]
+
+    slip = V0 * (1.0 + 0.5 * np.sin(2 * np.pi * t / 1.5))
+    tr = _trace(slip)
+    tr.nozzle_speed_plan = _planned(np.full(len(t), V0))
+    std = {f: bead_width_metrics(tr, ExtruderSettings(flow=f), W, H, V0)["bead_width_std_mm"]
+           for f in ("fixed", "coupled_plan", "coupled_ideal")}
+    assert std["coupled_plan"] > 0.9 * std["fixed"]
+    assert std["coupled_ideal"] < 0.5 * std["fixed"]
+
+
+def test_the_planned_flow_needs_a_recorded_plan():
+    tr = _trace(np.full(300, V0))
+    with pytest.raises(ValueError, match="planned nozzle speed"):
+        bead_width_metrics(tr, ExtruderSettings(flow="coupled_plan"), W, H, V0)
+    tr.nozzle_speed_plan = np.full((300, 2), np.nan)
+    with pytest.raises(ValueError, match="planned nozzle speed"):
+        bead_width_metrics(tr, ExtruderSettings(flow="coupled_plan"), W, H, V0)
 
 
 def test_flow_stops_where_the_reference_stops_extruding():

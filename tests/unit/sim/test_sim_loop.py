@@ -192,3 +192,77 @@ def test_a_compute_delay_longer_than_the_mpc_period_skips_solves(model):
     solves = np.flatnonzero(tr.mpc_update)
     assert np.diff(solves[1:]).min() >= 5  # after the first (at once), no solve starts while one is pending
     assert len(solves) < mpc_ticks(tr.t_s, 30.0).sum()
+
+
+class _NumberedPolicies(DiffIKController):
+    """Each update a new policy, numbered; the planned speed it reports is its number."""
+
+    def update(self, t, x):
+        super().update(t, x)
+        policy = _Numbered(self, self.updates)
+        return policy
+
+    def planned_nozzle_speed(self, policy, t):
+        return (policy.number, policy.number + 0.5)
+
+
+class _Numbered:
+    def __init__(self, controller, number):
+        self.controller, self.number = controller, number
+
+    def evaluate(self, t, x):
+        return self.controller.evaluate(t, x)
+
+
+def test_the_planned_speed_recorded_is_that_of_the_policy_in_force(model):
+    from armstone.control.latency import LoopLatency
+
+    tl, _ = straight_line(1.0)
+    kin = WholeBodyKinematics.from_model(model)
+    rng = np.random.default_rng(5)
+    plant = make_plant(model, rng)
+    q0 = start_configuration(model, tl.base_ref[0], tl.ee_ref[0, :3], tl.ee_ref[0, 3:])
+    try:
+        tr = run_layer(0, plant, ExternalTracking(0.0, 0.0, rng), _NumberedPolicies(kin, tl), tl, tl.base_ref[0], q0,
+                       mpc_rate_hz=30.0, max_ee_error_m=0.1, latency=LoopLatency(0.01, compute=2))
+    finally:
+        plant.close()
+    solves = np.flatnonzero(tr.mpc_update)
+    assert tr.nozzle_speed_plan[0].tolist() == [1.0, 1.5]  # the first acts at once
+    for i, k in enumerate(solves[1:], start=2):  # later ones two ticks after their solve
+        if k + 2 >= len(tr):
+            break
+        assert tr.nozzle_speed_plan[k + 1, 0] == i - 1 and tr.nozzle_speed_plan[k + 2, 0] == i
+    np.testing.assert_array_equal(tr.nozzle_speed_plan[:, 1], tr.nozzle_speed_plan[:, 0] + 0.5)
+    plain = _run(model, tl, DiffIKController(kin, tl), np.random.default_rng(5))
+    assert np.isnan(plain.nozzle_speed_plan).all()  # a controller without a plan records none
+
+
+def test_the_mpc_plans_the_nozzle_at_the_print_speed_ahead(model):
+    from armstone.control.latency import LoopLatency
+    from armstone.control.settings import MPCSettings
+    from armstone.sim.mpc_adapter import mpc_controller_for_layer
+    from armstone.sim.session import LayerReference
+
+    tl, (lt, xyz, quat, s, extr, bt, base) = straight_line(3.0)
+    r = np.tile([0.06, 0.06, 0.1], (len(lt), 1))
+    ref = LayerReference(0, lt, s, xyz, quat, extr, bt, base, lt, r, r)
+    lat = LoopLatency(0.01, compute=3, arm_actuation=1, base_actuation=1)
+    ctl = mpc_controller_for_layer(model, MPCSettings(mode="hybrid"), ref, latency=lat, base_rate_hz=50.0,
+                                   planned_speed_ahead_s=0.1)
+    rng = np.random.default_rng(6)
+    plant = make_plant(model, rng)
+    q0 = start_configuration(model, tl.base_ref[0], tl.ee_ref[0, :3], tl.ee_ref[0, 3:])
+    try:
+        tr = run_layer(0, plant, ExternalTracking(0.0, 0.0, rng), ctl, tl, tl.base_ref[0], q0, mpc_rate_hz=30.0,
+                       max_ee_error_m=0.1, latency=lat)
+    finally:
+        plant.close()
+    v = tr.nozzle_speed_plan
+    assert np.isfinite(v).all()
+    # the line at 3 cm/s past the start; 0.1 s ahead the plan sees the line's end at 3 s, and stops
+    np.testing.assert_allclose(v[100:270], 0.03, rtol=0.1)
+    assert v[295, 0] < 0.5 * 0.03 and v[270, 0] > 0.9 * 0.03
+    # the nozzle does what was planned: its true speed 0.1 s later, on average
+    true = np.linalg.norm(np.diff(tr.ee_true[:, :2], axis=0), axis=1) / 0.01
+    assert abs(np.mean(v[100:270, 0]) - np.mean(true[110:280])) < 1e-3

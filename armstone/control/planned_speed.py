@@ -1,0 +1,50 @@
+"""The nozzle speed an MPC plan predicts ahead of now: what a flow controller can read on the robot.
+
+A solved :class:`~armstone.control.policy.Policy` holds its nominal trajectory over the whole
+horizon (4 s); the nozzle's planned path is the forward kinematics of its nominal states. At each
+tick the extruder's flow is commanded a dead time ahead (:mod:`armstone.sim.extrusion`), so what it
+needs is the planned speed at ``t + ahead`` for each ``ahead`` asked: the planned nozzle's speed
+in the world's x-y plane (the bead's plane) over one tick centred there, from the policy in force at
+``t`` (a delay-compensated policy's inner plan, on the same clock).
+
+The plan knows what the MPC means to do (slow for a corner, the arm's turn, the base's schedule)
+and nothing of what the plant will do to it unannounced (a stick-slip of the base, the arm's jitter).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+class PlannedNozzleSpeed:
+    """``speed(policy, t) -> (len(ahead_s),)``: the plan's nozzle speed at ``t + a`` for each ``a``.
+
+    Parameters
+    ----------
+    kinematics : object
+        ``world2nozzle(base_xyyaw (m, 3), q (m, n)) -> (m, 4, 4)`` (the MPC's own kinematics).
+    ahead_s : sequence of float
+        How far ahead of ``t`` each speed is read, s (>= 0).
+    dt_s : float
+        The step of the central difference, s (the loop's tick).
+    """
+
+    def __init__(self, kinematics, ahead_s: Sequence[float], dt_s: float) -> None:
+        self.kin = kinematics
+        self.ahead_s = np.asarray(ahead_s, dtype=np.float64)
+        if self.ahead_s.ndim != 1 or not len(self.ahead_s) or np.any(self.ahead_s < 0):
+            raise ValueError(f"ahead_s must be one or more times >= 0 s, got {list(ahead_s)}")
+        if not dt_s > 0:
+            raise ValueError(f"dt_s must be > 0, got {dt_s}")
+        self.dt_s = float(dt_s)
+        # the times each speed differences: t + a - dt/2 and t + a + dt/2
+        self._offsets = np.concatenate([self.ahead_s - 0.5 * dt_s, self.ahead_s + 0.5 * dt_s])
+
+    def __call__(self, policy, t_s: float) -> np.ndarray:
+        plan = getattr(policy, "inner", policy)  # a DelayCompensatedPolicy's solved plan
+        X = np.array([plan.nominal_state(float(t_s) + o) for o in self._offsets])
+        p = self.kin.world2nozzle(X[:, :3], X[:, 3:])[:, :2, 3]
+        m = len(self.ahead_s)
+        return np.linalg.norm(p[m:] - p[:m], axis=1) / self.dt_s
