@@ -91,6 +91,20 @@ def test_float32_fields_keep_a_tenth_of_a_micrometre_and_a_version_3_trace_reads
     np.testing.assert_array_equal(SimTrace.load(tmp_path / "v3.npz").ee_true, tr.ee_true)
 
 
+def test_the_planned_nozzle_speed_round_trips_and_a_version_4_trace_has_none(tmp_path):
+    tr = random_trace(np.random.default_rng(8), n=100)
+    assert tr.nozzle_speed_plan.shape == (100, 2) and np.isnan(tr.nozzle_speed_plan).all()  # not recorded
+    tr.nozzle_speed_plan = np.random.default_rng(9).random((100, 2)) * 0.05
+    back = SimTrace.load(tr.save(tmp_path / "t.npz"))
+    np.testing.assert_allclose(back.nozzle_speed_plan, tr.nozzle_speed_plan, rtol=1e-7)
+    old = {k: v for k, v in tr.to_arrays().items() if k != "nozzle_speed_plan"}
+    old["format"] = np.asarray("armstone.sim.trace/4")
+    np.savez(tmp_path / "v4.npz", **old)
+    v4 = SimTrace.load(tmp_path / "v4.npz")
+    assert np.isnan(v4.nozzle_speed_plan).all()
+    np.testing.assert_array_equal(v4.ee_true, back.ee_true)
+
+
 def test_wrong_shape_is_named():
     tr = random_trace(np.random.default_rng(2))
     arrays = {n: getattr(tr, n) for n in SimTrace.field_names()}
