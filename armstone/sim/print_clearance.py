@@ -128,10 +128,25 @@ def signed_clearance(cells: BeadCells, points: np.ndarray, radii: np.ndarray, or
     mid = 0.5 * (cells.xy + cells.xy_end)
     half = 0.5 * float(np.max(np.linalg.norm(cells.xy_end - cells.xy, axis=1)))
     tree = cKDTree(mid)
+    # a few thousand balls at a time: over infill each finds hundreds of cells within its reach, and
+    # a whole layer's at once took 14 GB on smoke's second layer (killed there for want of memory)
+    for lo in range(0, len(near), _CHUNK):
+        _nearest(cells, tree, p, r, now, near[lo:lo + _CHUNK], half, cap_m, out)
+    return np.minimum(out, cap_m)
+
+
+#: Balls :func:`signed_clearance` takes at a time (chosen here: about 1,300 cells each over 6 mm infill, so some 0.3 GB
+#: over dense infill; the result does not depend on it).
+_CHUNK = 1024
+
+
+def _nearest(cells: BeadCells, tree, p: np.ndarray, r: np.ndarray, now: np.ndarray, near: np.ndarray, half: float,
+             cap_m: float, out: np.ndarray) -> None:
+    """:func:`signed_clearance` of the balls ``near``, into ``out`` (its running minimum)."""
     lists = tree.query_ball_point(p[near, :2], r=cells.radius_m + half + r[near] + cap_m)
     lens = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
     if lens.sum() == 0:
-        return out
+        return
     idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if x])
     ball = np.repeat(near, lens)
     keep = cells.order[idx] < now[ball]
@@ -144,7 +159,6 @@ def signed_clearance(cells: BeadCells, points: np.ndarray, radii: np.ndarray, or
     inside = (dxy <= 0) & (dz <= 0)
     d = np.where(inside, np.maximum(dxy, dz), np.hypot(np.maximum(dxy, 0.0), np.maximum(dz, 0.0))) - r[ball]
     np.minimum.at(out, ball, d)
-    return np.minimum(out, cap_m)
 
 
 def link_balls(capsules, exclude_frames: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -117,3 +117,18 @@ def test_the_arm_starts_at_the_clearance_over_the_print():
     assert start_lift_m(dc_replace(s, print_clearance=False), dc_replace(ref, print_heights=hm)) == 0.0
     high = dc_replace(ref, xyz_m=xyz + [0, 0, 0.01], print_heights=hm)  # the paper's 1 cm lift: already clear
     assert start_lift_m(s, high) == 0.0
+
+
+def test_the_clearance_is_the_same_taken_in_chunks(monkeypatch):
+    import armstone.sim.print_clearance as pc
+
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(0, 0.2, (3000, 2))
+    cells = pc.BeadCells(xy, xy + rng.normal(0, 0.0007, (3000, 2)), np.zeros(3000), np.full(3000, 0.006),
+                         rng.uniform(0, 10, 3000), 0.003)
+    p = np.column_stack([rng.uniform(-0.02, 0.22, (500, 2)), rng.uniform(-0.002, 0.03, 500)])
+    r, now = rng.uniform(0, 0.01, 500), rng.uniform(0, 10, 500)
+    whole = pc.signed_clearance(cells, p, r, now)
+    monkeypatch.setattr(pc, "_CHUNK", 7)
+    np.testing.assert_array_equal(pc.signed_clearance(cells, p, r, now), whole)
+    assert (whole < 0).any() and (whole > 0).any() and (whole == pc.CLEARANCE_CAP_M).any()
