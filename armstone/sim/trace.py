@@ -159,8 +159,9 @@ class SimTrace(LayerFile):
     mpc_update: np.ndarray
     solve_time_s: np.ndarray
     iterations: np.ndarray
-    nozzle_speed_plan: np.ndarray | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    #: Last, after ``meta``: added in format /5, so positional construction of /4 traces still works.
+    nozzle_speed_plan: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.t_s))
