@@ -163,6 +163,9 @@ class FaultyController:
     def __init__(self, controller, faults: LayerFaults) -> None:
         self.inner, self.faults = controller, faults
         self.barrier_names = controller.barrier_names
+        planned = getattr(controller, "planned_nozzle_speed", None)
+        if planned is not None:  # the loop records the plan's nozzle speed for the extruder (armstone.sim.loop)
+            self.planned_nozzle_speed = planned
 
     def reset(self, t: float, x: np.ndarray) -> None:
         self.inner.reset(t, x)
