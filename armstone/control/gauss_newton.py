@@ -119,9 +119,9 @@ class SolveFailed(RuntimeError):
 def solve_banded_compiled(sub: GNSubproblem) -> GNStep:
     """:func:`solve_banded` in one compiled kernel (armstone.control.kernels.solve_band): the same
     assembly, a block Cholesky of the same band (the factor is unique), the same gains."""
-    from armstone.control import kernels
+    from armstone.control.kernels import solve_band
 
-    ok, dx, du, K, change = kernels.solve_band(sub.A, sub.B_inv, sub.R, sub.Q, sub.q, sub.r)
+    ok, dx, du, K, change = solve_band(sub.A, sub.B_inv, sub.R, sub.Q, sub.q, sub.r)
     if not ok:
         raise SolveFailed("banded Cholesky failed: the Hessian is not positive definite")
     if not (np.isfinite(dx).all() and np.isfinite(du).all()):

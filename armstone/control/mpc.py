@@ -59,7 +59,7 @@ class WholeBodyMPC:
         #: Seconds the compiled kernels took to compile or load from numba's cache (0 with numpy).
         self.jit_time_s = 0.0
         if settings.kernels == "numba":
-            from armstone.control import kernels
+            import armstone.control.kernels as kernels
             from armstone.robot.kinematics import WholeBodyKinematics
 
             # Compile (or load) the kernels now, not inside the first (timed) update.
