@@ -113,44 +113,111 @@ def signed_clearance(cells: BeadCells, points: np.ndarray, radii: np.ndarray, or
     -------
     ndarray, shape (m,)
         Metres; negative: the ball is that deep inside the print.
-    """
-    from scipy.spatial import cKDTree
 
+    The minimum over every piece within ``cap_m``, found without visiting them all: the pieces are
+    grouped by their heights (a layer each), and each ball first takes the exact distance of its
+    nearest pieces in plan as a bound, then visits only the pieces that could come closer than it
+    (in plan within half a width, half a piece and the bound's reach at the layer's vertical gap).
+    """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    r = np.broadcast_to(np.asarray(radii, dtype=np.float64), (len(p),))
-    now = np.broadcast_to(np.asarray(order_now, dtype=np.float64), (len(p),))
+    r = np.ascontiguousarray(np.broadcast_to(np.asarray(radii, dtype=np.float64), (len(p),)))
+    now = np.ascontiguousarray(np.broadcast_to(np.asarray(order_now, dtype=np.float64), (len(p),)))
     out = np.full(len(p), float(cap_m))
     if len(cells) == 0 or len(p) == 0:
         return out
     near = np.flatnonzero(p[:, 2] - r < float(cells.z_top.max()) + cap_m)  # the rest are above it all
     if len(near) == 0:
         return out
-    mid = 0.5 * (cells.xy + cells.xy_end)
-    half = 0.5 * float(np.max(np.linalg.norm(cells.xy_end - cells.xy, axis=1)))
-    tree = cKDTree(mid)
-    # a few thousand balls at a time: over infill each finds hundreds of cells within its reach, and
-    # a whole layer's at once took 14 GB on smoke's second layer (killed there for want of memory)
+    levels = _levels(cells)
+    # a few thousand balls at a time: the lists of pieces a ball visits stay small (a whole layer's
+    # at once, with every piece within the cap, took 14 GB on smoke's second layer)
     for lo in range(0, len(near), _CHUNK):
-        _nearest(cells, tree, p, r, now, near[lo:lo + _CHUNK], half, cap_m, out)
+        ball = near[lo:lo + _CHUNK]
+        for level in levels:  # a bound from each layer's nearest pieces
+            _bound(cells, level, p, r, now, ball, out)
+        for level in levels:  # then every piece that could be nearer than it
+            _visit(cells, level, p, r, now, ball, out)
     return np.minimum(out, cap_m)
 
 
-#: Balls :func:`signed_clearance` takes at a time (chosen here: about 1,300 cells each over 6 mm infill, so some 0.3 GB
-#: over dense infill; the result does not depend on it).
-_CHUNK = 1024
+#: Balls :func:`signed_clearance` takes at a time (chosen here: bounds the lists of pieces in memory;
+#: the result does not depend on it).
+_CHUNK = 4096
+#: Nearest pieces in plan whose distance bounds a ball's before the search (chosen here: over 1 mm
+#: pieces, 4 mm of bead around the ball's plan position).
+_K_BOUND = 8
 
 
-def _nearest(cells: BeadCells, tree, p: np.ndarray, r: np.ndarray, now: np.ndarray, near: np.ndarray, half: float,
-             cap_m: float, out: np.ndarray) -> None:
-    """:func:`signed_clearance` of the balls ``near``, into ``out`` (its running minimum)."""
-    lists = tree.query_ball_point(p[near, :2], r=cells.radius_m + half + r[near] + cap_m)
+@dataclass(frozen=True)
+class _Level:
+    """Pieces of one height band: their indices, plan tree, band and longest half piece."""
+
+    idx: np.ndarray
+    tree: object
+    z_bottom: float
+    z_top: float
+    half: float
+
+
+def _levels(cells: BeadCells) -> list[_Level]:
+    """The pieces grouped by their heights, each group with a k-d tree of its pieces' plan midpoints."""
+    from scipy.spatial import cKDTree
+
+    bands, which = np.unique(np.column_stack([cells.z_bottom, cells.z_top]), axis=0, return_inverse=True)
+    which = np.asarray(which).reshape(-1)
+    mid = 0.5 * (cells.xy + cells.xy_end)
+    length = np.linalg.norm(cells.xy_end - cells.xy, axis=1)
+    out = []
+    for b, (zb, zt) in enumerate(bands):
+        idx = np.flatnonzero(which == b)
+        out.append(_Level(idx, cKDTree(mid[idx]), float(zb), float(zt), 0.5 * float(length[idx].max())))
+    return out
+
+
+def _gap(level: _Level, z: np.ndarray) -> np.ndarray:
+    """Vertical gap from heights ``z`` to the level's band (0 within it)."""
+    return np.maximum(np.maximum(level.z_bottom - z, z - level.z_top), 0.0)
+
+
+def _bound(cells: BeadCells, level: _Level, p, r, now, ball: np.ndarray, out: np.ndarray) -> None:
+    """Lower ``out[ball]`` to the exact distance of each ball's nearest pieces in plan of ``level``."""
+    k = min(_K_BOUND, len(level.idx))
+    _, j = level.tree.query(p[ball, :2], k=k)
+    j = np.asarray(j, dtype=np.int64).reshape(len(ball), k)
+    _distances_into(cells, level.idx[j.reshape(-1)], np.repeat(ball, k), p, r, now, out)
+
+
+def _visit(cells: BeadCells, level: _Level, p, r, now, ball: np.ndarray, out: np.ndarray) -> None:
+    """Lower ``out[ball]`` over the pieces of ``level`` that could be nearer than it.
+
+    A piece whose midpoint is ``rho`` from a ball's centre in plan is at least
+    ``hypot(max(rho - half - radius, 0), gap) - r`` from the ball, so only ``rho`` below
+    ``half + radius + sqrt((out + r)^2 - gap^2)`` can lower ``out``; a level with ``gap >= out + r`` cannot,
+    unless the ball's centre is within its band (``gap`` 0), where a piece within ``half + radius`` in plan
+    may hold the centre and be nearer than any bound (a negative distance, minus a depth).
+    """
+    reach = np.maximum(out[ball] + r[ball], 0.0)
+    gap = _gap(level, p[ball, 2])
+    live = (gap < reach) | (gap == 0.0)  # within the band a piece may hold the centre, deeper than any bound
+    if not live.any():
+        return
+    ball, reach, gap = ball[live], reach[live], gap[live]
+    rho = level.half + cells.radius_m + np.sqrt(np.maximum(reach * reach - gap * gap, 0.0)) + 1e-9
+    lists = level.tree.query_ball_point(p[ball, :2], r=rho)
     lens = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
     if lens.sum() == 0:
         return
-    idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if x])
-    ball = np.repeat(near, lens)
+    j = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if x])
+    _distances_into(cells, level.idx[j], np.repeat(ball, lens), p, r, now, out)
+
+
+def _distances_into(cells: BeadCells, idx: np.ndarray, ball: np.ndarray, p, r, now, out: np.ndarray) -> None:
+    """The signed distance of each ball ``ball[i]`` to the piece ``idx[i]``, where printed before the ball's
+    moment, into ``out`` (its running minimum)."""
     keep = cells.order[idx] < now[ball]
     idx, ball = idx[keep], ball[keep]
+    if len(idx) == 0:
+        return
     a, ab = cells.xy[idx], cells.xy_end[idx] - cells.xy[idx]
     q = p[ball, :2] - a
     f = np.clip(np.sum(q * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)

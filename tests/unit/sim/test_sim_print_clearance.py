@@ -132,3 +132,56 @@ def test_the_clearance_is_the_same_taken_in_chunks(monkeypatch):
     monkeypatch.setattr(pc, "_CHUNK", 7)
     np.testing.assert_array_equal(pc.signed_clearance(cells, p, r, now), whole)
     assert (whole < 0).any() and (whole > 0).any() and (whole == pc.CLEARANCE_CAP_M).any()
+
+
+def _brute_force(cells, p, r, now, cap):
+    """Every ball against every piece printed before it: the definition, with no search."""
+    out = np.full(len(p), cap)
+    for i in range(len(p)):
+        k = cells.order < now[i]
+        a, ab = cells.xy[k], cells.xy_end[k] - cells.xy[k]
+        q = p[i, :2] - a
+        f = np.clip(np.sum(q * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+        dxy = np.linalg.norm(q - f[:, None] * ab, axis=1) - cells.radius_m
+        dz = np.maximum(cells.z_bottom[k] - p[i, 2], p[i, 2] - cells.z_top[k])
+        inside = (dxy <= 0) & (dz <= 0)
+        d = np.where(inside, np.maximum(dxy, dz), np.hypot(np.maximum(dxy, 0), np.maximum(dz, 0))) - r[i]
+        out[i] = min(cap, d.min()) if len(d) else cap
+    return out
+
+
+def test_the_pruned_search_equals_every_piece_against_every_ball():
+    import armstone.sim.print_clearance as pc
+
+    rng = np.random.default_rng(11)
+    n = 4000  # three layers of random 1 mm pieces over 20 cm, printed in layer order
+    layer = rng.integers(0, 3, n)
+    xy = rng.uniform(0, 0.2, (n, 2))
+    cells = pc.BeadCells(xy, xy + rng.normal(0, 0.0005, (n, 2)), layer * H, (layer + 1) * H,
+                         layer * ORDER_STRIDE + rng.uniform(0, 1, n), W / 2)
+    m = 600  # points and balls over, beside, between and inside the layers, at moments in each layer
+    p = np.column_stack([rng.uniform(-0.03, 0.23, (m, 2)), rng.uniform(-0.004, 0.06, m)])
+    r = np.where(rng.uniform(size=m) < 0.5, 0.0, rng.uniform(0, 0.03, m))
+    now = rng.integers(0, 3, m) * ORDER_STRIDE + rng.uniform(0, 1, m)
+    for cap in (0.05, 0.01):
+        got = pc.signed_clearance(cells, p, r, now, cap_m=cap)
+        want = _brute_force(cells, p, r, now, cap)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        assert (want < -0.001).any() and (want > 0.005).any() and (want == cap).any()
+
+
+def test_a_deeper_piece_than_the_nearest_ones_is_found():
+    import armstone.sim.print_clearance as pc
+
+    # a ball just inside ten short pieces round it, whose midpoints are the nearest in plan, and
+    # deep inside a long piece through it whose midpoint is 14.5 mm off: its depth is the answer
+    ang = np.linspace(0, 2 * np.pi, 10, endpoint=False)
+    a = 0.0029 * np.column_stack([np.cos(ang), np.sin(ang)])
+    xy = np.vstack([a, [[0.0, -0.001]]])
+    xe = np.vstack([a + 1e-5, [[0.0, 0.03]]])
+    n = len(xy)
+    cells = pc.BeadCells(xy, xe, np.zeros(n), np.full(n, H), np.zeros(n), W / 2)
+    p, r = np.array([[0.0, 0.0, H / 2]]), np.array([0.002])
+    got = pc.signed_clearance(cells, p, r, np.ones(1))
+    np.testing.assert_allclose(got, _brute_force(cells, p, r, np.ones(1), pc.CLEARANCE_CAP_M), atol=1e-12)
+    assert got[0] == pytest.approx(-0.002 - W / 2, abs=1e-12)
