@@ -14,8 +14,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from armstone.task import outline as outlines
-from armstone.task import patterns
+import armstone.task.outline as outlines
+import armstone.task.patterns as patterns
 from armstone.task.area_fill import AreaFill, area_fill_path
 from armstone.task.assemble import Placement, Process, assemble_task, check_crossings, make_layer
 from armstone.task.band import Band, BandError, CornerReport, round_corners

@@ -49,15 +49,25 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
                 module = node.module or ""
             subs = [f"{module}.{a.name}" for a in node.names if f"{module}.{a.name}" in modules]
             targets.update(subs)
-            if len(subs) < len(node.names):  # names defined in the module itself
-                targets.add(module)
+            # the package itself too, even for its submodules: ``from p import m`` runs p's
+            # ``__init__`` and asks p for ``m`` first (p's module ``__getattr__``, if any, answers)
+            targets.add(module)
+    own = _ancestors(name)
     found = set()
     for t in targets:
         while t and t not in modules:
             t = t.rpartition(".")[0]
         if t and t != name:
             found.add(t)
+            # importing a.b.c runs a's and a.b's ``__init__``: those the importer is not inside
+            found.update(a for a in _ancestors(t) if a in modules and a not in own)
     return found
+
+
+def _ancestors(name: str) -> list[str]:
+    """``a.b.c`` -> ``["a", "a.b"]``."""
+    parts = name.split(".")
+    return [".".join(parts[:i]) for i in range(1, len(parts))]
 
 
 @pytest.fixture(scope="module")
