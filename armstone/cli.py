@@ -83,6 +83,8 @@ def pipeline_run(
     live_host: Annotated[str, typer.Option("--live-host", help="address the live server listens on "
                                            "(loopback unless you name another)")] = "127.0.0.1",
     live_port: Annotated[int, typer.Option("--live-port", help="port of the live server (0: any free port)")] = 8765,
+    live_wait: Annotated[float, typer.Option("--live-wait", min=0.0, help="with --live: seconds to wait for a Foxglove "
+                                             "client to subscribe to /tf before simulating (0: do not wait)")] = 0.0,
 ) -> None:
     """Run a pipeline: cached stages are skipped, the rest run, each saying why."""
     from armstone.pipeline.progress import Reporter
@@ -96,7 +98,7 @@ def pipeline_run(
     if live:
         from armstone.io.foxglove_live import start_live
 
-        port = start_live(live_host, live_port)
+        port = start_live(live_host, live_port, wait_s=live_wait)
         typer.echo(f"live view: ws://{live_host}:{port} (Foxglove: Open connection > Foxglove WebSocket)")
     try:
         result = Runner(_store(store, reporter), reporter, ex).run(p, force=force, until=until, only=only,

@@ -13,7 +13,7 @@ from typing import Any
 _LIVE: dict[str, Any] = {}
 
 
-def start_live(host: str = "127.0.0.1", port: int = 8765, name: str = "armstone") -> int:
+def start_live(host: str = "127.0.0.1", port: int = 8765, name: str = "armstone", wait_s: float = 0.0) -> int:
     """Start the live server (once; later calls return the running one's port).
 
     Parameters
@@ -22,6 +22,9 @@ def start_live(host: str = "127.0.0.1", port: int = 8765, name: str = "armstone"
         Address to listen on (loopback by default).
     port : int
         TCP port; 0 picks a free one.
+    wait_s : float
+        How long what is shown live waits for a client to subscribe before it starts
+        (:func:`wait_for_subscriber`; 0: it does not wait).
 
     Returns
     -------
@@ -32,10 +35,40 @@ def start_live(host: str = "127.0.0.1", port: int = 8765, name: str = "armstone"
         return int(_LIVE["server"].port)
     import foxglove
 
+    if wait_s < 0:
+        raise ValueError(f"wait_s must be >= 0, got {wait_s}")
     context = foxglove.Context()
-    server = foxglove.start_server(name=name, host=host, port=port, context=context)
-    _LIVE.update(server=server, context=context, host=host)
+    listener = _Subscriptions()
+    server = foxglove.start_server(name=name, host=host, port=port, context=context, server_listener=listener)
+    _LIVE.update(server=server, context=context, host=host, listener=listener, wait_s=float(wait_s))
     return int(server.port)
+
+
+class _Subscriptions:
+    """A server listener that records the topics clients subscribe to (a foxglove ``ServerListener``)."""
+
+    def __init__(self) -> None:
+        import threading
+
+        self.topics: set[str] = set()
+        self.changed = threading.Condition()
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        with self.changed:
+            self.topics.add(str(channel.topic))
+            self.changed.notify_all()
+
+
+def wait_for_subscriber(topic: str) -> bool:
+    """Wait up to the server's ``wait_s`` for a client to subscribe to ``topic`` (its channel must exist).
+
+    Returns whether one has (True at once when no server runs or it does not wait).
+    """
+    listener, wait_s = _LIVE.get("listener"), float(_LIVE.get("wait_s", 0.0))
+    if listener is None or wait_s <= 0:
+        return True
+    with listener.changed:
+        return listener.changed.wait_for(lambda: topic in listener.topics, timeout=wait_s)
 
 
 def live_context() -> Any:

@@ -211,6 +211,10 @@ class FoxgloveLog:
             self._channels[topic] = getattr(ch, cls_name)(topic, context=self.context)
         return self._channels[topic]
 
+    def channel(self, topic: str, schema_name: str, schema_encoding: str, data: bytes, message_encoding: str) -> Any:
+        """The channel of ``topic`` with that schema, made (and advertised) on first use."""
+        return self._raw(topic, schema_name, schema_encoding, data, message_encoding)
+
     def _raw(self, topic: str, schema_name: str, schema_encoding: str, data: bytes, message_encoding: str) -> Any:
         if topic not in self._channels:
             from foxglove import Channel, Schema

@@ -45,6 +45,14 @@ class LiveView:
         self._path = np.zeros((0, 3))
         self._base_path = np.zeros((0, 3))
 
+    def announce(self) -> None:
+        """Advertise the ``/tf`` channel before the first frame, so a client can subscribe before the
+        layer starts (the channels are otherwise made at their first message)."""
+        from foxglove.messages import FrameTransforms
+
+        s = FrameTransforms.get_schema()
+        self.log.channel("/tf", s.name, s.encoding, s.data, "protobuf")
+
     def begin_layer(self, layer: int, start_ns: int, dt_s: float, print_path_xyz: np.ndarray,
                     base_path_xyyaw: np.ndarray) -> None:
         """A new layer starts at ``start_ns`` on the run's timeline; the plant steps every ``dt_s``."""

@@ -327,7 +327,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
         from armstone.sim.log_robot import robot_for_log
 
         robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
-    live = _live_view(cfg, model, task, robot)
+    live = _live_view(cfg, model, task, robot, ctx.log)
     span = {L: float(refs[L].t_s[-1] - refs[L].t_s[0]) for L in layers}
     todo = [L for L in layers if not ctx.units[f"layer{L}"].done]
     memo = _memo_entries(ctx, run_settings, refs, layers, todo)
@@ -434,9 +434,10 @@ def _memo_store(entry, trace, diverged) -> float:
     return time.perf_counter() - t0
 
 
-def _live_view(cfg: SimulateConfig, model, task, robot):
-    """A :class:`armstone.sim.live_view.LiveView` when a live server runs (``--live``), else None."""
-    from armstone.io.foxglove_live import live_context
+def _live_view(cfg: SimulateConfig, model, task, robot, log):
+    """A :class:`armstone.sim.live_view.LiveView` when a live server runs (``--live``), else None; its
+    ``/tf`` advertised, and a client's subscription to it awaited for up to ``--live-wait`` s."""
+    from armstone.io.foxglove_live import live_context, wait_for_subscriber
 
     context = live_context()
     if context is None:
@@ -447,7 +448,11 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
         from armstone.sim.log_robot import robot_for_log
 
         robot = robot_for_log(model.urdf_path, model.joint_names, [model.package_dir])
-    return LiveView(context, robot, bead_width_m=task.bead_width_m, base_size_m=model.base_size_m)
+    view = LiveView(context, robot, bead_width_m=task.bead_width_m, base_size_m=model.base_size_m)
+    view.announce()
+    if not wait_for_subscriber("/tf"):
+        log.warning("live view: no client subscribed to /tf within --live-wait; simulating without waiting")
+    return view
 
 
 STAGE = StageDef(

@@ -40,6 +40,16 @@ def live():
     stop_live()
 
 
+@pytest.fixture()
+def live_waiting():
+    """A live server whose simulation waits (up to 60 s) for a client's subscription to /tf."""
+    from armstone.io.foxglove_live import live_context, start_live, stop_live
+
+    port = start_live("127.0.0.1", 0, wait_s=60.0)
+    yield port, live_context()
+    stop_live()
+
+
 def test_a_loopback_client_receives_the_layer_as_it_runs(live):
     import websocket
 
@@ -101,6 +111,19 @@ def test_a_loopback_client_receives_the_layer_as_it_runs(live):
     assert frames[("world", "base")].translation.x == pytest.approx(0.01 * k)
 
 
+def test_waiting_for_a_subscriber_times_out_without_a_client():
+    from armstone.io.foxglove_live import start_live, stop_live, wait_for_subscriber
+
+    assert wait_for_subscriber("/tf")  # no server: nothing to wait for
+    start_live("127.0.0.1", 0, wait_s=0.3)
+    try:
+        assert not wait_for_subscriber("/tf")
+    finally:
+        stop_live()
+    with pytest.raises(ValueError, match="wait_s"):
+        start_live("127.0.0.1", 0, wait_s=-1.0)
+
+
 def test_live_is_off_by_default():
     from armstone.io.foxglove_live import live_context
 
@@ -108,9 +131,10 @@ def test_live_is_off_by_default():
 
 
 @pytest.mark.slow
-def test_the_simulate_stage_serves_its_layer_live_while_it_runs(tmp_path, live):
+def test_the_simulate_stage_serves_its_layer_live_while_it_runs(tmp_path, live_waiting):
     """A real simulation (pybullet, the MPC) with the live server on: a loopback client subscribed
-    to /tf receives the robot's frames while the layer runs; the layer's files are as without it."""
+    to /tf receives the robot's frames while the layer runs; the layer's files are as without it. The
+    stage waits for the client's subscription (``--live-wait``), so no frame goes before it."""
     import threading
 
     import websocket
@@ -120,17 +144,19 @@ def test_the_simulate_stage_serves_its_layer_live_while_it_runs(tmp_path, live):
     from armstone.io.run_clock import DEFAULT_RUN_START_UTC, run_start_ns
     from armstone.pipeline.store import Store
 
-    port, _ = live
+    port, _ = live_waiting
     got: list[int] = []
     stop = threading.Event()
     ws = websocket.create_connection(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], timeout=1)
 
     def client():
         subscribed = False
-        while not stop.is_set():
+        while True:
             try:
                 frame = ws.recv()
             except websocket.WebSocketTimeoutException:
+                if stop.is_set():  # the run is over and a second passed without a frame: all are in
+                    return
                 continue
             except websocket.WebSocketException:
                 return
@@ -155,5 +181,6 @@ def test_the_simulate_stage_serves_its_layer_live_while_it_runs(tmp_path, live):
         ws.close()
     assert art.metrics["layer0.diverged"] == 0.0
     start = run_start_ns(DEFAULT_RUN_START_UTC)
-    assert len(got) > 100, len(got)  # 11.7 s of layer at 30 frames a simulated second, minus the first ones
+    # every frame of the layer, 30 a simulated second: the stage waited for the subscription
+    assert len(got) >= int(30 * art.metrics["layer0.simulated_s"]), (len(got), art.metrics["layer0.simulated_s"])
     assert got == sorted(got) and start < got[0] and got[-1] <= start + 12 * 10**9

@@ -34,8 +34,11 @@ NOT_IN_THE_LOOP = {
 
 
 #: Blocks the stage derives from the stored result, never handed to the loop: the log, and issue 17's
-#: extruder model (bead-width metrics of the trace; where the block exists).
+#: extruder model (bead-width metrics of the trace; where the block exists)...
 DERIVED = ("log.", "extruder.")
+#: ...but for what the loop records for the extruder: the nozzle speed the MPC's plan predicts a dead
+#: time ahead (trace field nozzle_speed_plan), recorded while the extruder is on.
+EXTRUDER_IN_THE_LOOP = ("extruder.enabled", "extruder.delay_s")
 
 
 def _ref(layer: int, shift: float = 0.0) -> LayerReference:
@@ -116,7 +119,7 @@ def test_every_key_that_reaches_the_loop_changes_the_layer_key():
     base = SimulateConfig().model_dump(mode="json")
     unchanged, tried = [], 0
     for path, v in _leaves(base):
-        if path.startswith(DERIVED + ("faults.",)):
+        if path.startswith(DERIVED + ("faults.",)) and path not in EXTRUDER_IN_THE_LOOP:
             continue  # what is derived from the stored result: below; faults: their own tests
         results = [_changes_key(base, path, c) for c in _candidates(path, v)]
         results = [r for r in results if r is not None]
@@ -137,7 +140,7 @@ def test_what_is_derived_from_the_stored_result_leaves_the_layer_key_alone():
     base = SimulateConfig().model_dump(mode="json")
     tried = 0
     for path, v in _leaves(base):
-        if path.startswith(DERIVED) and path != "log.start_time_utc":
+        if path.startswith(DERIVED) and path != "log.start_time_utc" and path not in EXTRUDER_IN_THE_LOOP:
             for c in _candidates(path, v):
                 changed = _changes_key(base, path, c)
                 assert changed in (False, None), path
