@@ -20,7 +20,9 @@ dead time ahead through the lag's exact inverse (``Q_cmd = (y(t + delay + dt) - 
 pressure advance does, and no material flows back):
 
 - ``fixed``: the design flow ``w0 h v0`` (bead width, layer height, the task's print speed) while
-  the reference extrudes, as a printer with a constant extrusion rate does (no feed-forward);
+  the reference extrudes, as a printer with a constant extrusion rate does (no feed-forward); on a
+  retimed layer (the trace's ``meta["retime"]``, :mod:`armstone.plan.retime`) ``w0 h v_ref`` with
+  ``v_ref`` the retimed reference's speed, as a printer's extruder follows its planned feed;
 - ``coupled``: ``y = w0 h v`` with ``v`` the nozzle speed a dead time ahead as a controller can know
   it: measured now (trailing averages of the true tip over ``path_window_s``, so it describes a
   moment ``path_window_s`` back), plus the change of the reference's speed from that moment to a
@@ -79,8 +81,13 @@ def _earlier(x: np.ndarray, ticks: int) -> np.ndarray:
 def flow_command(t_s: np.ndarray, extruding: np.ndarray, s: ExtruderSettings, width_m: float, height_m: float,
                  design_speed_mps: float, speed_mps: np.ndarray | None = None, measured_mps: np.ndarray | None = None,
                  measured_lag_ticks: int = 0, reference_mps: np.ndarray | None = None,
-                 plan_mps: np.ndarray | None = None) -> np.ndarray:
+                 plan_mps: np.ndarray | None = None, scheduled_mps: np.ndarray | None = None) -> np.ndarray:
     """The flow command at each tick, m^3/s (shape as ``t_s``).
+
+    ``scheduled_mps``: the reference's own speed at each tick, given when the layer was retimed
+    (:mod:`armstone.plan.retime`): the ``fixed`` flow then follows it as a printer's extruder follows
+    its planned feed (the design width times the layer height times the planned speed, commanded as
+    the motion is, without a feed-forward for the extruder), instead of the design rate.
 
     ``speed_mps``: the nozzle's true speed along the bead (``coupled_ideal``); ``measured_mps``: what
     the controller measures of it at each tick, describing the moment ``measured_lag_ticks`` earlier,
@@ -90,7 +97,7 @@ def flow_command(t_s: np.ndarray, extruding: np.ndarray, s: ExtruderSettings, wi
     dt = float(np.median(np.diff(t_s))) if len(t_s) > 1 else 0.01
     area = width_m * height_m
     if s.flow == "fixed":
-        return np.where(extruding, area * design_speed_mps, 0.0)
+        return np.where(extruding, area * (design_speed_mps if scheduled_mps is None else scheduled_mps), 0.0)
     d = int(round(s.delay_s / dt))
     alpha = float(np.exp(-dt / s.tau_s))
     if s.flow == "coupled_plan":
@@ -171,7 +178,8 @@ def bead_width_metrics(trace, s: ExtruderSettings, width_m: float, height_m: flo
     ref_speed = np.concatenate([[0.0], np.diff(trace.s_m) / dt])
     q_cmd = flow_command(t, trace.extruding, s, width_m, height_m, design_speed_mps, speed_mps=speed,
                          measured_mps=measured, measured_lag_ticks=n - 1, reference_mps=ref_speed,
-                         plan_mps=getattr(trace, "nozzle_speed_plan", None))
+                         plan_mps=getattr(trace, "nozzle_speed_plan", None),
+                         scheduled_mps=np.concatenate([ref_speed[1:2], ref_speed[1:]]) if "retime" in trace.meta else None)
     q = extrude(t, q_cmd, s)
     ext = trace.extruding
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ext.astype(np.int8), [0]])))

@@ -60,6 +60,9 @@ class LayerRunSettings:
     planned_speed_ahead_s : float or None
         Record the nozzle speed the MPC's plan in force predicts this far ahead each tick (the
         extruder's dead time; the trace's ``nozzle_speed_plan``); None: not recorded.
+    retime : armstone.plan.retime_settings.RetimeSettings or None
+        The retiming the layer references were made with (:func:`armstone.sim.retimed.retimed_reference`),
+        recorded in the trace's ``meta["retime"]``; None: not retimed, and no entry.
     """
 
     seed: int
@@ -83,6 +86,7 @@ class LayerRunSettings:
     faults: Any = None
     replan: ReplanSource | None = None
     planned_speed_ahead_s: float | None = None
+    retime: Any = None
 
 
 @dataclass(frozen=True)
@@ -139,6 +143,10 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
                                               planned_speed_ahead_s=run.planned_speed_ahead_s)
         meta = run_meta(s.mode, run.localisation.kind, run.seed, s.region_frame, list(run.error_sources),
                         s.delay_compensation)
+        if run.retime is not None:
+            from armstone.sim.retimed import retime_meta
+
+            meta["retime"] = retime_meta(run.retime)
         if run.faults is not None:
             from armstone.sim.faults import LayerFaults
 

@@ -50,6 +50,7 @@ from armstone.pipeline.stage import InputSpec, StageConfig, StageContext, StageD
 from armstone.sim.plant_settings import (ArmSag, BreakawayFriction, DriveLag, DriveLayout, DriveParams, JitterParams,
                                          ServoParams, WheelSlip)
 from armstone.sim.extruder_settings import ExtruderSettings
+from armstone.plan.retime_settings import RetimeSettings
 from armstone.sim.localisation_settings import ExternalTrackingSettings, LocalisationSettings, SlamSettings
 from armstone.pipeline.units import Hertz, Metres, Radians, Seconds
 from armstone.stages.faults_config import FaultsConfig
@@ -68,6 +69,7 @@ JitterConfig = config_model(JitterParams, "JitterConfig", __name__, doc=JitterPa
 ServoConfig = config_model(ServoParams, "ServoConfig", __name__)
 DriveLagConfig = config_model(DriveLag, "DriveLagConfig", __name__, doc=DriveLag.__doc__)
 ExtruderConfig = config_model(ExtruderSettings, "ExtruderConfig", __name__, doc=ExtruderSettings.__doc__)
+RetimeConfig = config_model(RetimeSettings, "RetimeConfig", __name__, doc=RetimeSettings.__doc__.split("\n\n")[0])
 
 
 class ErrorsConfig(StageConfig):
@@ -166,6 +168,7 @@ class SimulateConfig(StageConfig):
     log: LogConfig = LogConfig()
     faults: FaultsConfig = FaultsConfig()
     extruder: ExtruderConfig = ExtruderConfig()
+    retime: RetimeConfig = RetimeConfig()
 
 
 def _layer_reference(task, smooth, regions, L: int):
@@ -228,6 +231,7 @@ def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSett
         start_branch=start_branch, error_sources=tuple(name for name, block in e if block.enabled),
         # the plan's nozzle speed a dead time ahead, recorded for the extruder's coupled_plan flow
         planned_speed_ahead_s=cfg.extruder.delay_s if cfg.extruder.enabled else None,
+        retime=settings_from(RetimeSettings, cfg.retime) if cfg.retime.enabled else None,
     )
 
 
@@ -296,6 +300,15 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
         raise InputError(f"mpc mode {settings.mode!r} needs feasible regions: wire a 'regions' input",
                          key="mpc")
     refs = {L: _layer_reference(task, ctx.input("smooth"), regions, L) for L in layers}
+    retime = settings_from(RetimeSettings, cfg.retime)
+    if retime.enabled:
+        if cfg.faults.events:
+            raise InputError("retime.enabled with faults: a recovery re-plans the rest of the layer on the task's "
+                             "own clock, not the retimed one; set retime.enabled: false or remove faults.events",
+                             key="retime.enabled")
+        from armstone.sim.retimed import retimed_reference
+
+        refs = {L: retimed_reference(r, retime)[0] for L, r in refs.items()}
     if settings.print_clearance:
         from dataclasses import replace
 
@@ -452,7 +465,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="10",  # 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="11",  # 11: retime: (off by default) slows the reference where the path turns, the trace's meta records it and the fixed flow follows the retimed speed (issue 17); 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={
