@@ -179,7 +179,7 @@ def bead_width_metrics(trace, s: ExtruderSettings, width_m: float, height_m: flo
     q_cmd = flow_command(t, trace.extruding, s, width_m, height_m, design_speed_mps, speed_mps=speed,
                          measured_mps=measured, measured_lag_ticks=n - 1, reference_mps=ref_speed,
                          plan_mps=getattr(trace, "nozzle_speed_plan", None),
-                         scheduled_mps=np.concatenate([ref_speed[1:2], ref_speed[1:]]) if "retime" in trace.meta else None)
+                         scheduled_mps=np.concatenate([ref_speed[1:2], ref_speed[1:]]) if "retime" in getattr(trace, "meta", {}) else None)
     q = extrude(t, q_cmd, s)
     ext = trace.extruding
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ext.astype(np.int8), [0]])))

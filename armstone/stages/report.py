@@ -5,8 +5,9 @@ artifacts) and writes ``report.html`` with its figures under ``fig/``: Table I b
 paper's numbers, the paper's findings checked, Fig. 6 (base paths and regions per layer), Fig. 7
 (close-up of the traced path), Fig. 9 (EE error over time), the printed result from above and
 from the side, solve and planning times, and the key and config behind every number. Runs are
-labelled by what their simulation's config says (MPC mode, localisation); evaluations of the
-same mode, localisation and task on disjoint layers join into one run (bowtie-compare's hybrid
+labelled by what their simulation's config says (MPC mode, localisation, and where runs differ in
+them the print clearance, the extruder's flow and the retiming); evaluations of the same mode,
+localisation, variant and task on disjoint layers join into one run (bowtie-compare's hybrid
 layers 1-3 and 4-5). ``report.json`` holds the comparison and findings as data. Wall-clock times
 (solve and planning) are on ``timings.html`` with their figures under ``timings/``, apart from the
 results: every other file is the same for the same results.
@@ -56,27 +57,34 @@ def _layer_view(art, L: int, info: dict[str, Any], sim_key: str | None, timings:
 
 
 def build_runs(evaluations, simulations) -> list:
-    """One :class:`~armstone.viz.report_data.RunView` per (mode, localisation, task), in paper order.
+    """One :class:`~armstone.viz.report_data.RunView` per (mode, localisation, variant, task), in paper order.
 
-    Evaluations sharing mode, localisation and task on disjoint layers join; overlapping ones stay
-    apart and get their evaluation's short key in the label.
+    The variant is what the simulations' configs say beyond mode and localisation (the print clearance
+    on or off, the extruder's flow, the retiming: :mod:`armstone.viz.run_variants`), named in the label
+    where the runs differ in it or it is not the default. Evaluations sharing mode, localisation,
+    variant and task on disjoint layers join; overlapping ones stay apart and get their evaluation's
+    short key in the label.
     """
     from armstone.evaluate.files import EvaluationDoc
     from armstone.viz.mpl import run_colour
     from armstone.viz.report_data import RunView
+    from armstone.viz.run_variants import run_facets, variant_labels
 
     sims = {a.key: a for a in simulations}
-    groups: dict[tuple[str, str, str], list[RunView]] = {}
-    for art in sorted(evaluations, key=lambda a: a.key):
-        stored = EvaluationDoc.load(art.checked_dir(), what=f"evaluation {art.key[:12]}")
+    groups: dict[tuple[str, str, str, str], list[RunView]] = {}
+    arts = sorted(evaluations, key=lambda a: a.key)
+    stored_docs = [EvaluationDoc.load(art.checked_dir(), what=f"evaluation {art.key[:12]}") for art in arts]
+    found = [sims.get(s.doc["simulate"]["key"]) for s in stored_docs]
+    variants = variant_labels([run_facets(sim.config) if sim is not None else None for sim in found])
+    for art, stored, sim, variant in zip(arts, stored_docs, found, variants):
         doc, walls = stored.doc, stored.timings["layers"]
         lab = doc["labels"]
         sim_key = doc["simulate"]["key"]
         layers = {int(L): _layer_view(art, int(L), info, sim_key, walls.get(L, {}))
                   for L, info in sorted(doc["layers"].items(), key=lambda kv: int(kv[0]))}
-        sim = sims.get(sim_key)
         run = RunView(
-            label=f"{lab['mode']} / {lab['localisation']}", mode=lab["mode"], localisation=lab["localisation"],
+            label=f"{lab['mode']} / {lab['localisation']}" + (f", {variant}" if variant else ""),
+            mode=lab["mode"], localisation=lab["localisation"],
             eval_keys=[art.key], sim_keys=[sim_key], task_keys=[doc["task"]["key"]],
             error_sources=list(lab.get("error_sources", [])), region_frame=doc.get("region_frame", "world"),
             delay=str(lab.get("delay", "none recorded")),
@@ -84,7 +92,7 @@ def build_runs(evaluations, simulations) -> list:
             sim_configs=[sim.config if sim is not None else {"note": "simulation artifact not wired to the report"}],
             eval_configs=[art.config],
         )
-        bucket = groups.setdefault((run.mode, run.localisation, doc["task"]["key"]), [])
+        bucket = groups.setdefault((run.mode, run.localisation, variant, doc["task"]["key"]), [])
         target = next((r for r in bucket if not set(r.layers) & set(layers)), None)
         if target is None:
             bucket.append(run)
@@ -162,7 +170,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="6",  # 6: clearance to the print section, penetration anomalies, bead width (issue 17); 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
+    version="7",  # 7: run labels name the print clearance, the extruder's flow and the retiming where runs differ in them (issue 17); 6: clearance to the print section, penetration anomalies, bead width (issue 17); 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
     config=ReportConfig,
     run=run,
     inputs={

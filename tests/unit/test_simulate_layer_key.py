@@ -30,12 +30,19 @@ NOT_IN_THE_LOOP = {
     # the latency is in ticks of the kind in use (external): the other kinds' delays do not reach it
     "delay.base_measurement_s.odometry": "the delay of another localisation kind",
     "delay.base_measurement_s.slam": "the delay of another localisation kind",
+    # issue 17's retiming: its limits reach a layer only when it is on (test below)
+    "retime.lateral_accel_mps2": "the retiming's limit, used only with retime.enabled",
+    "retime.tangential_accel_mps2": "the retiming's limit, used only with retime.enabled",
+    "retime.curvature_window_m": "the retiming's window, used only with retime.enabled",
 }
 
 
 #: Blocks the stage derives from the stored result, never handed to the loop: the log, and issue 17's
 #: extruder model (bead-width metrics of the trace; where the block exists).
 DERIVED = ("log.", "extruder.")
+#: What of those blocks does reach the loop: the loop records the plan's nozzle speed an extruder dead
+#: time ahead (the trace's nozzle_speed_plan) when the extruder is modelled.
+DERIVED_BUT_IN_THE_LOOP = ("extruder.enabled", "extruder.delay_s")
 
 
 def _ref(layer: int, shift: float = 0.0) -> LayerReference:
@@ -116,7 +123,7 @@ def test_every_key_that_reaches_the_loop_changes_the_layer_key():
     base = SimulateConfig().model_dump(mode="json")
     unchanged, tried = [], 0
     for path, v in _leaves(base):
-        if path.startswith(DERIVED + ("faults.",)):
+        if path.startswith(DERIVED + ("faults.",)) and path not in DERIVED_BUT_IN_THE_LOOP:
             continue  # what is derived from the stored result: below; faults: their own tests
         results = [_changes_key(base, path, c) for c in _candidates(path, v)]
         results = [r for r in results if r is not None]
@@ -137,7 +144,7 @@ def test_what_is_derived_from_the_stored_result_leaves_the_layer_key_alone():
     base = SimulateConfig().model_dump(mode="json")
     tried = 0
     for path, v in _leaves(base):
-        if path.startswith(DERIVED) and path != "log.start_time_utc":
+        if path.startswith(DERIVED) and path != "log.start_time_utc" and path not in DERIVED_BUT_IN_THE_LOOP:
             for c in _candidates(path, v):
                 changed = _changes_key(base, path, c)
                 assert changed in (False, None), path
@@ -229,3 +236,16 @@ def test_the_stage_version_is_in_the_key_and_unknown_values_are_refused():
     assert layer_key("8", run, _ref(0), INPUTS) != layer_key("9", run, _ref(0), INPUTS)
     with pytest.raises(TypeError, match="cannot hold"):
         plain({"x": object()})
+
+
+def test_the_retimings_limits_reach_the_key_when_it_is_on():
+    base = SimulateConfig(retime={"enabled": True}).model_dump(mode="json")
+    for path in ("retime.lateral_accel_mps2", "retime.tangential_accel_mps2", "retime.curvature_window_m"):
+        assert _changes_key(base, path, 2.0 * _leaf(base, path)), path
+    assert _key(SimulateConfig(retime={"enabled": True})) != _key(SimulateConfig())
+
+
+def _leaf(d: dict, path: str):
+    for part in path.split("."):
+        d = d[part]
+    return d

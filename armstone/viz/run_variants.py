@@ -1,0 +1,61 @@
+"""What tells a report's runs apart beyond their MPC mode and localisation: the print-aware options of a
+simulation's config (issue 17), each a facet with a readable value.
+
+:func:`run_facets` reads them from a simulate artifact's resolved config, each missing key at its
+domain default (an older simulation that had no such option ran it as the default does);
+:func:`variant_labels` keeps, per run, the facets that differ between the runs of one report or from
+the default, so ``hybrid / external`` becomes ``hybrid / external, flow fixed, retimed 0.01 m/s^2``
+only where that says something.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from armstone.control.settings import MPCSettings
+from armstone.plan.retime_settings import RetimeSettings
+from armstone.sim.extruder_settings import ExtruderSettings
+
+#: Facet order in a label.
+FACETS = ("clearance", "flow", "retime")
+
+
+def _clearance(on: bool) -> str:
+    return "clearance on" if on else "clearance off"
+
+
+def _flow(enabled: bool, flow: str) -> str:
+    return f"flow {flow}" if enabled else "no extruder"
+
+
+def _retime(enabled: bool, lateral_accel_mps2: float) -> str:
+    return f"retimed {lateral_accel_mps2:g} m/s^2" if enabled else "constant speed"
+
+
+def default_facets() -> dict[str, str]:
+    """The facets of a simulation at every default."""
+    ext, ret = ExtruderSettings(), RetimeSettings()
+    return {"clearance": _clearance(MPCSettings().print_clearance), "flow": _flow(ext.enabled, ext.flow),
+            "retime": _retime(ret.enabled, ret.lateral_accel_mps2)}
+
+
+def run_facets(sim_config: Mapping[str, Any]) -> dict[str, str]:
+    """The facets of one simulation, from its resolved ``simulate`` config (a dict)."""
+    ext, ret = ExtruderSettings(), RetimeSettings()
+    mpc = sim_config.get("mpc") or {}
+    e = sim_config.get("extruder") or {}
+    r = sim_config.get("retime") or {}
+    return {"clearance": _clearance(bool(mpc.get("print_clearance", MPCSettings().print_clearance))),
+            "flow": _flow(bool(e.get("enabled", ext.enabled)), str(e.get("flow", ext.flow))),
+            "retime": _retime(bool(r.get("enabled", ret.enabled)),
+                              float(r.get("lateral_accel_mps2", ret.lateral_accel_mps2)))}
+
+
+def variant_labels(facets: Sequence[Mapping[str, str] | None]) -> list[str]:
+    """Per run (its facets, or None when its simulation is not known), the facets worth naming in its
+    label, joined by ``", "``: those whose value differs between the known runs, or from the default."""
+    known = [f for f in facets if f is not None]
+    default = default_facets()
+    shown = [k for k in FACETS if len({f[k] for f in known}) > 1 or any(f[k] != default[k] for f in known)]
+    return ["" if f is None else ", ".join(f[k] for k in shown) for f in facets]
