@@ -304,3 +304,49 @@ def test_ideal_config_leaves_only_the_controller_error(tmp_path, store):
     assert m["layer0.ee_mean_mm"] < 1.0 and m["layer0.ee_max_mm"] < 3.0
     assert m["layer0.joint_limit_hits"] == 0 and m["layer0.q_limit_margin_min_rad"] > 0
     assert not art.exists("layer0/log.mcap") and not art.exists("layer0/commands.csv")
+
+
+@pytest.mark.slow
+def test_retiming_slows_the_reference_where_the_zigzag_turns_and_the_bead_is_measured(tmp_path, store):
+    from dataclasses import replace
+
+    from armstone.plan.retime import retime_layer
+    from armstone.plan.retime_settings import RetimeSettings
+    from armstone.sim.extruder_settings import ExtruderSettings
+    from armstone.sim.extrusion import bead_width_metrics
+    from armstone.sim.trace import SimTrace
+
+    inputs = _inputs(store)
+    quiet = {"layers": [0], "log": {"mcap": False, "csv": False}, "extruder": {"flow": "fixed"}}
+    off = run_stage(_stage(), _config(**quiet), inputs, tmp_path / "off", store=store)
+    on = run_stage(_stage(), _config(**quiet, retime={"enabled": True}), inputs, tmp_path / "on", store=store)
+    t_off, t_on = (SimTrace.load(a.path("layer0/trace.npz")) for a in (off, on))
+    layer = _task().layers[0]
+    new = retime_layer(layer.xyz_m, layer.s_m, layer.t_s, RetimeSettings(enabled=True))
+    assert "retime" not in t_off.meta and t_on.meta["retime"]["lateral_accel_mps2"] == RetimeSettings().lateral_accel_mps2
+    assert t_off.duration_s == pytest.approx(layer.t_s[-1], abs=0.011)
+    # the zig-zag's 4 mm turns are taken slower: the layer lasts what the profile says
+    assert t_on.duration_s == pytest.approx(new.t_new_s[-1], abs=0.011) and t_on.duration_s > t_off.duration_s + 1.0
+    np.testing.assert_allclose(t_on.s_m, np.interp(t_on.t_s, new.t_new_s, layer.s_m), atol=1e-6)
+    ref_speed = np.diff(t_on.s_m) / np.diff(t_on.t_s)
+    assert ref_speed.min() < 0.7 * SPEED and ref_speed.max() <= SPEED * (1 + 1e-6)
+    for art in (off, on):
+        assert all(np.isfinite(art.metrics[f"layer0.bead_width_{k}_mm"]) for k in ("mean", "std", "min", "max"))
+    # the fixed flow follows the retimed speed: the same trace at the design rate lays more where it slows
+    fixed = ExtruderSettings(flow="fixed")
+    assert on.metrics["layer0.bead_width_mean_mm"] == pytest.approx(
+        bead_width_metrics(t_on, fixed, 0.006, 0.006, SPEED)["bead_width_mean_mm"])
+    constant = bead_width_metrics(replace(t_on, meta={k: v for k, v in t_on.meta.items() if k != "retime"}), fixed,
+                                  0.006, 0.006, SPEED)
+    assert constant["bead_width_mean_mm"] > 1.1 * on.metrics["layer0.bead_width_mean_mm"]
+    assert constant["bead_over_share"] > on.metrics["layer0.bead_over_share"]
+
+
+def test_retiming_is_off_by_default_and_refused_with_faults(tmp_path, store):
+    from armstone.stages.simulate import SimulateConfig, _run_settings
+
+    cfg = SimulateConfig()
+    assert not cfg.retime.enabled and _run_settings(cfg, None).retime is None
+    bad = _config(retime={"enabled": True}, faults={"events": [{"kind": "estop", "layer": 0, "t_s": 2.0}]})
+    with pytest.raises(InputError, match="retime.enabled"):
+        run_stage(_stage(), bad, _inputs(store), tmp_path, store=store)
