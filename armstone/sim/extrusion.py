@@ -14,15 +14,17 @@ that stops lays a blob in one bin rather than dividing by a zero speed). The pat
 nozzle's, smoothed over ``path_window_s`` (the bead's centreline: the tip's tick-by-tick jitter
 does not lengthen the bead).
 
-Four commands (``flow``); the three coupled ones have a feed-forward for the extruder, commanded a
-dead time ahead through the lag's exact inverse (``Q_cmd = (y(t + delay + dt) - a y(t + delay)) / (1 - a)``,
-``a = exp(-dt / tau)``, so the delivered flow is the wanted ``y``; a negative command retracts, as a
-pressure advance does, and no material flows back):
+Four commands (``flow``); the three coupled ones (and the fixed one on a retimed layer) have a
+feed-forward for the extruder, commanded a dead time ahead through the lag's exact inverse
+(``Q_cmd = (y(t + delay + dt) - a y(t + delay)) / (1 - a)``, ``a = exp(-dt / tau)``, so the delivered
+flow is the wanted ``y``; a negative command retracts, as a pressure advance does, and no material
+flows back):
 
 - ``fixed``: the design flow ``w0 h v0`` (bead width, layer height, the task's print speed) while
   the reference extrudes, as a printer with a constant extrusion rate does (no feed-forward); on a
-  retimed layer (the trace's ``meta["retime"]``, :mod:`armstone.plan.retime`) ``w0 h v_ref`` with
-  ``v_ref`` the retimed reference's speed, as a printer's extruder follows its planned feed;
+  retimed layer (the trace's ``meta["retime"]``, :mod:`armstone.plan.retime`) ``y = w0 h v_ref``
+  with ``v_ref`` the retimed reference's speed a dead time ahead, through the feed-forward below (the
+  schedule is known in advance: a printer's planned feed with pressure advance);
 - ``coupled``: ``y = w0 h v`` with ``v`` the nozzle speed a dead time ahead as a controller can know
   it: measured now (trailing averages of the true tip over ``path_window_s``, so it describes a
   moment ``path_window_s`` back), plus the change of the reference's speed from that moment to a
@@ -85,9 +87,10 @@ def flow_command(t_s: np.ndarray, extruding: np.ndarray, s: ExtruderSettings, wi
     """The flow command at each tick, m^3/s (shape as ``t_s``).
 
     ``scheduled_mps``: the reference's own speed at each tick, given when the layer was retimed
-    (:mod:`armstone.plan.retime`): the ``fixed`` flow then follows it as a printer's extruder follows
-    its planned feed (the design width times the layer height times the planned speed, commanded as
-    the motion is, without a feed-forward for the extruder), instead of the design rate.
+    (:mod:`armstone.plan.retime`): the ``fixed`` flow then follows it (the design width times the
+    layer height times the planned speed) with the coupled flows' feed-forward, the schedule being
+    known in advance (what a printer's pressure advance does for its planned feed), instead of the
+    design rate.
 
     ``speed_mps``: the nozzle's true speed along the bead (``coupled_ideal``); ``measured_mps``: what
     the controller measures of it at each tick, describing the moment ``measured_lag_ticks`` earlier,
@@ -96,11 +99,14 @@ def flow_command(t_s: np.ndarray, extruding: np.ndarray, s: ExtruderSettings, wi
     """
     dt = float(np.median(np.diff(t_s))) if len(t_s) > 1 else 0.01
     area = width_m * height_m
-    if s.flow == "fixed":
-        return np.where(extruding, area * (design_speed_mps if scheduled_mps is None else scheduled_mps), 0.0)
+    if s.flow == "fixed" and scheduled_mps is None:
+        return np.where(extruding, area * design_speed_mps, 0.0)
     d = int(round(s.delay_s / dt))
     alpha = float(np.exp(-dt / s.tau_s))
-    if s.flow == "coupled_plan":
+    if s.flow == "fixed":  # a retimed schedule: known in advance, commanded a dead time ahead
+        now = area * _shift(np.where(extruding, scheduled_mps, 0.0), d)
+        nxt = _shift(now, 1)
+    elif s.flow == "coupled_plan":
         if plan_mps is None or not np.isfinite(plan_mps).any():
             raise ValueError("flow 'coupled_plan' needs the planned nozzle speed, and the trace records none "
                              "(simulated before simulate version 10, or without the MPC): use another flow")
@@ -176,10 +182,11 @@ def bead_width_metrics(trace, s: ExtruderSettings, width_m: float, height_m: flo
     causal = np.column_stack([_trailing_average(trace.ee_true[:, 0], n), _trailing_average(trace.ee_true[:, 1], n)])
     measured = _trailing_average(np.concatenate([[0.0], np.linalg.norm(np.diff(causal, axis=0), axis=1) / dt]), n)
     ref_speed = np.concatenate([[0.0], np.diff(trace.s_m) / dt])
+    retimed = "retime" in getattr(trace, "meta", {})  # the fixed flow follows the retimed schedule
     q_cmd = flow_command(t, trace.extruding, s, width_m, height_m, design_speed_mps, speed_mps=speed,
                          measured_mps=measured, measured_lag_ticks=n - 1, reference_mps=ref_speed,
                          plan_mps=getattr(trace, "nozzle_speed_plan", None),
-                         scheduled_mps=np.concatenate([ref_speed[1:2], ref_speed[1:]]) if "retime" in getattr(trace, "meta", {}) else None)
+                         scheduled_mps=np.concatenate([ref_speed[1:2], ref_speed[1:]]) if retimed else None)
     q = extrude(t, q_cmd, s)
     ext = trace.extruding
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ext.astype(np.int8), [0]])))

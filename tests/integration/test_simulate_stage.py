@@ -319,11 +319,13 @@ def test_retiming_slows_the_reference_where_the_zigzag_turns_and_the_bead_is_mea
     inputs = _inputs(store)
     quiet = {"layers": [0], "log": {"mcap": False, "csv": False}, "extruder": {"flow": "fixed"}}
     off = run_stage(_stage(), _config(**quiet), inputs, tmp_path / "off", store=store)
-    on = run_stage(_stage(), _config(**quiet, retime={"enabled": True}), inputs, tmp_path / "on", store=store)
+    retime = RetimeSettings(enabled=True, lateral_accel_mps2=0.05)  # the zig-zag's 4 mm turns at 1.4 cm/s
+    on = run_stage(_stage(), _config(**quiet, retime={"enabled": True, "lateral_accel_mps2": 0.05}), inputs,
+                   tmp_path / "on", store=store)
     t_off, t_on = (SimTrace.load(a.path("layer0/trace.npz")) for a in (off, on))
     layer = _task().layers[0]
-    new = retime_layer(layer.xyz_m, layer.s_m, layer.t_s, RetimeSettings(enabled=True))
-    assert "retime" not in t_off.meta and t_on.meta["retime"]["lateral_accel_mps2"] == RetimeSettings().lateral_accel_mps2
+    new = retime_layer(layer.xyz_m, layer.s_m, layer.t_s, retime)
+    assert "retime" not in t_off.meta and t_on.meta["retime"]["lateral_accel_mps2"] == 0.05
     assert t_off.duration_s == pytest.approx(layer.t_s[-1], abs=0.011)
     # the zig-zag's 4 mm turns are taken slower: the layer lasts what the profile says
     assert t_on.duration_s == pytest.approx(new.t_new_s[-1], abs=0.011) and t_on.duration_s > t_off.duration_s + 1.0

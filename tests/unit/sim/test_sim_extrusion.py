@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
@@ -20,6 +20,7 @@ class _Trace:
     extruding: np.ndarray
     s_m: np.ndarray
     nozzle_speed_plan: np.ndarray | None = None
+    meta: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -135,3 +136,27 @@ def test_flow_stops_where_the_reference_stops_extruding():
 def test_settings_refuse_an_unknown_flow():
     with pytest.raises(ValueError, match="flow"):
         replace(ExtruderSettings(), flow="pulsed")
+
+
+def test_on_a_retimed_layer_the_fixed_flow_follows_the_schedule():
+    """A reference retimed to slow to a third of the design speed for 2 s (a corner), the nozzle on it:
+    at the design rate the fixed flow lays three times the width there; following the schedule, with
+    the schedule known in advance, it lays the design width throughout. Without the trace's
+    ``meta["retime"]`` the same trace is laid at the design rate (the default, unchanged)."""
+    t = np.arange(0, 12.0, DT)
+    speed = V0 * (1.0 - (2.0 / 3.0) * ((t > 5.0) & (t < 7.0)))
+    speed = np.convolve(np.pad(speed, 25, mode="edge"), np.ones(51) / 51, mode="valid")  # a 0.5 s ramp
+    tr = _trace(speed)
+    tr.s_m = np.concatenate([[0.0], np.cumsum(speed[:-1] * DT)])  # the reference is the retimed one
+    fixed = ExtruderSettings(flow="fixed")
+    constant = bead_width_metrics(tr, fixed, W, H, V0)
+    # the slowed stretch is 2 cm of the 32 cm path, with its ramps about a tenth
+    assert constant["bead_width_max_mm"] > 2.5 * W * 1e3 and constant["bead_over_share"] > 0.06
+    tr.meta = {"retime": {"lateral_accel_mps2": 0.05}}
+    sched = bead_width_metrics(tr, fixed, W, H, V0)
+    ideal = bead_width_metrics(tr, ExtruderSettings(flow="coupled_ideal"), W, H, V0)
+    # the nozzle is on the reference: the schedule is the true speed, and the fixed flow lays as the oracle
+    # (but for the first dead time, when no flow has arrived yet)
+    assert sched["bead_width_std_mm"] == pytest.approx(ideal["bead_width_std_mm"], rel=0.05)
+    assert sched["bead_width_std_mm"] < 0.35 * constant["bead_width_std_mm"]
+    assert sched["bead_over_share"] == 0.0 and sched["bead_under_share"] == pytest.approx(ideal["bead_under_share"])
