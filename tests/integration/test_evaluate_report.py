@@ -55,6 +55,7 @@ class SimStub(StageConfig):
     path_shift_m: float = 0.0
     mpc: MpcStub = Field(default_factory=MpcStub)
     localisation: LocStub = Field(default_factory=LocStub)
+    extruder: dict = Field(default_factory=dict)  # read by the report's run labels only (issue 17)
 
 
 def _simulate(ctx):
@@ -303,3 +304,14 @@ def test_a_localisation_comparison_is_coloured_and_bounded_as_fig9(store, task):
     slam = {f["id"]: f for f in rep.load_json("report.json")["findings"]}["slam_bounded"]
     assert slam["status"] == "inconclusive" and slam["numbers"]["n_seeds"] == 1  # one seed: no interval
     assert slam["numbers"]["mean"] < slam["numbers"]["bound_mm"]
+
+
+def test_the_report_tells_the_extruder_flow_variants_apart(store, task):
+    """Two simulations alike but for the extruder's flow (extrusion-compare's shape) are two runs, each
+    named by its flow, not one run joined by mode and localisation."""
+    sims = [_sim(store, task, layers=[0], extruder=e) for e in ({}, {"flow": "fixed"})]
+    evals = [_eval(store, task, s) for s in sims]
+    rep = run_stage(REPORT, {"dpi": 50}, {"evaluations": evals, "simulations": sims}, store)
+    runs = {r["label"]: r for r in rep.load_json("report.json")["runs"]}
+    assert set(runs) == {"hybrid / external, flow coupled_plan", "hybrid / external, flow fixed"}
+    assert runs["hybrid / external, flow fixed"]["simulations"] == [sims[1].key]
