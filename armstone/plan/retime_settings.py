@@ -28,16 +28,19 @@ class RetimeSettings:
         doc="retime the layer's reference: the nozzle's planned speed drops where the path turns (a curvature "
         "limit and an acceleration limit along the path, never above the task's speed), and the base reference "
         "and the feasible regions follow the new clock through s; the extruder's fixed flow then follows the "
-        "reference's speed (the design width times the layer height times the planned speed) instead of the "
-        "design rate (chosen here: off, the paper prints at a constant speed, Sec. VI-A)",
+        "reference's speed (the design width times the layer height times the planned speed, commanded a dead "
+        "time ahead through the lag's inverse) instead of the design rate (chosen here: off, the paper prints at "
+        "a constant speed, Sec. VI-A; on smoke it costs 9 % layer time and takes a tenth off the fixed flow's "
+        "bead-width std, README issue 17)",
     )
     lateral_accel_mps2: float = setting(
-        0.01, unit="m/s^2", gt=0,
-        doc="lateral (centripetal) acceleration of the nozzle along the path, m/s^2: v <= sqrt(a_lat / kappa) "
-        "(chosen here: the 3 cm/s print speed on a 9 cm radius; smoke's and the bowtie's rounded corners, 33 mm, "
-        "are then taken at 1.8 cm/s and a 90 deg turn of the cross-hatch at 0.9 cm/s; the MPC's model holds "
-        "no acceleration limit for the arm or the base, so the figure is what a 50-60 ms loop delay and the "
-        "base's lag leave followable, not a motor limit)",
+        0.1, unit="m/s^2", gt=0,
+        doc="lateral (centripetal) acceleration of the nozzle along the path, m/s^2: v <= sqrt(a_lat / kappa): "
+        "the 3 cm/s print speed holds on radii of 9 mm and more (the band's 33 mm corners are not slowed), a 90 "
+        "deg turn is taken at 1.8 cm/s, and on smoke the slowest sample runs at 1.4 cm/s. Chosen here: of the "
+        "three measured on smoke (0.01, 0.05, 0.1; README, issue 17) the cheapest, 9 % more layer time for about "
+        "the fixed flow's bead-width std that 0.05 gives at 20 %; the MPC's model holds no acceleration limit "
+        "for the arm or the base, so the figure is what its loop follows, not a motor limit",
     )
     tangential_accel_mps2: float = setting(
         0.05, unit="m/s^2", gt=0,

@@ -10,7 +10,7 @@ from armstone.plan.retime import retime_layer, retimed_clock, speed_profile, tur
 from armstone.plan.retime_settings import RetimeSettings
 
 SPEED = 0.03
-ON = RetimeSettings(enabled=True)
+ON = RetimeSettings(enabled=True, lateral_accel_mps2=0.05)  # a 90 deg turn at 1.3 cm/s
 
 
 def _arc(points: np.ndarray, spacing: float = 0.0025) -> tuple[np.ndarray, np.ndarray]:
