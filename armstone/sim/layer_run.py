@@ -194,12 +194,12 @@ def _replanner(run: LayerRunSettings, ref: LayerReference):
 
     inputs = load_inputs_cached(src.task_dir, src.irm_dir, src.robot_dir, src.spec)
     problem = inputs.problems([ref.layer])[ref.layer]
-    layer = inputs.task.layers[ref.layer]
     planner, smooth = run.faults.recovery.planner_settings(), SmoothSettings()
 
+    # the rest is time-stamped on the layer's own clock: the task's, or the retimed one (armstone.sim.retimed)
     def replanner(s_from: float, s_printed: float, pose: np.ndarray):
         return replan_rest(problem, src.spec.resolution_m, src.spec.resolution_rad, s_from, s_printed, pose,
-                           layer.s_m, layer.t_s, planner, smooth, src.regions, src.seed)
+                           ref.s_m, ref.t_s, planner, smooth, src.regions, src.seed)
 
     return replanner
 

@@ -21,6 +21,6 @@ def retimed_reference(ref: LayerReference, settings: RetimeSettings) -> tuple[La
 
 def retime_meta(settings: RetimeSettings) -> dict[str, Any]:
     """What the trace's ``meta`` records of a retimed layer (its ``retime`` entry): the limits. The
-    extruder's fixed flow reads it (the flow then follows the reference's speed), and the report's labels."""
+    extruder's fixed flow reads it (the flow then follows the reference's speed)."""
     return {"lateral_accel_mps2": settings.lateral_accel_mps2, "tangential_accel_mps2": settings.tangential_accel_mps2,
             "curvature_window_m": settings.curvature_window_m}

@@ -302,10 +302,6 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     refs = {L: _layer_reference(task, ctx.input("smooth"), regions, L) for L in layers}
     retime = settings_from(RetimeSettings, cfg.retime)
     if retime.enabled:
-        if cfg.faults.events:
-            raise InputError("retime.enabled with faults: a recovery re-plans the rest of the layer on the task's "
-                             "own clock, not the retimed one; set retime.enabled: false or remove faults.events",
-                             key="retime.enabled")
         from armstone.sim.retimed import retimed_reference
 
         refs = {L: retimed_reference(r, retime)[0] for L, r in refs.items()}

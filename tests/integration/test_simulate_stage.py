@@ -344,11 +344,9 @@ def test_retiming_slows_the_reference_where_the_zigzag_turns_and_the_bead_is_mea
     assert constant["bead_over_share"] > on.metrics["layer0.bead_over_share"]
 
 
-def test_retiming_is_off_by_default_and_refused_with_faults(tmp_path, store):
+def test_retiming_is_off_by_default():
     from armstone.stages.simulate import SimulateConfig, _run_settings
 
     cfg = SimulateConfig()
     assert not cfg.retime.enabled and _run_settings(cfg, None).retime is None
-    bad = _config(retime={"enabled": True}, faults={"events": [{"kind": "estop", "layer": 0, "t_s": 2.0}]})
-    with pytest.raises(InputError, match="retime.enabled"):
-        run_stage(_stage(), bad, _inputs(store), tmp_path, store=store)
+    assert _run_settings(SimulateConfig(retime={"enabled": True}), None).retime.enabled
