@@ -29,6 +29,9 @@ layers, detected, and recovered from by re-planning the rest of the layer with t
 (the optional ``irm`` input and the smooth input's ``validity.json``; :mod:`armstone.sim.recovery`);
 a faulted layer's metrics add ``faults``, ``fault_stops``, ``recoveries``, ``detected_after_s``,
 ``seam_s_m``, ``ee_before_mm``, ``ee_after_mm`` and ``extruding_outside_region_share``.
+``retime:`` (off by default) slows each layer's reference where its path turns
+(:func:`armstone.sim.retimed.retimed_reference`, the speed profile of :mod:`armstone.plan.retime`)
+before anything else sees it; the trace's meta records it and the extruder's fixed flow follows it.
 Each layer's simulation is also kept in the store's memo under a key of what its closed loop is
 handed (:mod:`armstone.stages.simulate_memo`): a run whose config differs from an earlier one only
 in what does not reach a layer's loop (another layer's faults, the log) does not simulate that
