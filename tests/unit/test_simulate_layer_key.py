@@ -30,6 +30,10 @@ NOT_IN_THE_LOOP = {
     # the latency is in ticks of the kind in use (external): the other kinds' delays do not reach it
     "delay.base_measurement_s.odometry": "the delay of another localisation kind",
     "delay.base_measurement_s.slam": "the delay of another localisation kind",
+    # issue 17's retiming: its limits reach a layer only when it is on (test below)
+    "retime.lateral_accel_mps2": "the retiming's limit, used only with retime.enabled",
+    "retime.tangential_accel_mps2": "the retiming's limit, used only with retime.enabled",
+    "retime.curvature_window_m": "the retiming's window, used only with retime.enabled",
 }
 
 
@@ -232,3 +236,16 @@ def test_the_stage_version_is_in_the_key_and_unknown_values_are_refused():
     assert layer_key("8", run, _ref(0), INPUTS) != layer_key("9", run, _ref(0), INPUTS)
     with pytest.raises(TypeError, match="cannot hold"):
         plain({"x": object()})
+
+
+def test_the_retimings_limits_reach_the_key_when_it_is_on():
+    base = SimulateConfig(retime={"enabled": True}).model_dump(mode="json")
+    for path in ("retime.lateral_accel_mps2", "retime.tangential_accel_mps2", "retime.curvature_window_m"):
+        assert _changes_key(base, path, 2.0 * _leaf(base, path)), path
+    assert _key(SimulateConfig(retime={"enabled": True})) != _key(SimulateConfig())
+
+
+def _leaf(d: dict, path: str):
+    for part in path.split("."):
+        d = d[part]
+    return d
