@@ -388,7 +388,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                                     L, diverged[0], diverged[1])
                 unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
                 if L in memo and not memo[L].done:
-                    walls["write_memo_s"] = _memo_store(memo[L], trace, diverged)
+                    walls["write_memo_s"] = _memo_store(memo[L], trace, diverged, ctx.log)
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(span[L])
@@ -434,15 +434,23 @@ def _memo_load(entry):
     return load_result(entry.dir)  # its files were re-hashed when the memo handed it out
 
 
-def _memo_store(entry, trace, diverged) -> float:
-    """Write a layer's simulation into its memo entry and commit it; the wall time it took, s."""
+def _memo_store(entry, trace, diverged, log) -> float:
+    """Write a layer's simulation into its memo entry and commit it; the wall time it took, s.
+
+    The memo only saves later runs time: an entry that cannot be written (its staging folder gone,
+    the disk full) is warned about and left uncommitted (the run drops it), and the layer's own files,
+    written apart, stand."""
     import time
 
     from armstone.sim.trace_exact import save_result
 
     t0 = time.perf_counter()
-    save_result(entry.dir, trace, diverged)
-    entry.commit()
+    try:
+        save_result(entry.dir, trace, diverged)
+        entry.commit()
+    except OSError as exc:
+        log.warning("%s: its memo entry could not be stored (%s); later runs will simulate it again",
+                    entry.label, exc)
     return time.perf_counter() - t0
 
 

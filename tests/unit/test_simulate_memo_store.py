@@ -1,0 +1,40 @@
+"""A memo entry simulate cannot write is warned about and left out; the stage goes on
+(armstone.stages.simulate._memo_store)."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from armstone.pipeline.memo import Memo
+from armstone.sim.trace import _ARRAYS, SimTrace
+from armstone.stages.simulate import _memo_store
+
+
+def _trace(n: int = 4) -> SimTrace:
+    rng = np.random.default_rng(0)
+    arrays = {name: rng.normal(size=(n,) + tuple(2 if t is None else t for t in tail)) for name, tail in _ARRAYS.items()}
+    arrays.update(extruding=np.ones(n, bool), mpc_update=np.ones(n, bool), iterations=np.ones(n, np.int64))
+    return SimTrace(layer=0, barrier_names=["a", "b"], meta={"status": "complete"}, **arrays)
+
+
+def test_an_entry_that_cannot_be_written_is_warned_about_and_not_committed(tmp_path, caplog):
+    memo = Memo(tmp_path / "memo" / "simulate", tmp_path / "memo.lock")
+    entry = memo.get("k" * 64, label="layer0")
+    entry.dir.parent.mkdir(parents=True, exist_ok=True)
+    entry.dir.write_text("not a folder")  # its staging folder cannot be made: what the write meets
+    with caplog.at_level(logging.WARNING):
+        _memo_store(entry, _trace(), None, logging.getLogger("test"))
+    memo.close()
+    assert not entry.done and memo.used() == []
+    assert "layer0: its memo entry could not be stored" in caplog.text
+    assert not (tmp_path / "memo" / "simulate" / ("k" * 64)).exists()
+
+
+def test_a_written_entry_is_committed(tmp_path):
+    memo = Memo(tmp_path / "memo" / "simulate", tmp_path / "memo.lock")
+    entry = memo.get("k" * 64, label="layer0")
+    _memo_store(entry, _trace(), None, logging.getLogger("test"))
+    memo.close()
+    assert entry.done and [u["unit"] for u in memo.used()] == ["layer0"]
