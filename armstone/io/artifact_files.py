@@ -78,13 +78,46 @@ class NpzContent(Mapping[str, np.ndarray]):
 
 
 def open_npz(path: str | Path, what: str) -> NpzContent:
-    """Every array of ``path`` (no pickles), loaded eagerly; ``what`` names the artifact (``"the
+    """Every array of ``path`` (no pickles), loaded eagerly and C-ordered (a file of
+    :func:`save_npz_lzma` stores tables column by column); ``what`` names the artifact (``"the
     base reference"``) in the error a missing key raises. Usable in a ``with`` block, as
     ``numpy.load``; a missing file raises ``FileNotFoundError`` as numpy does."""
     path = Path(path)
     with np.load(path, allow_pickle=False) as data:
-        arrays = {k: data[k] for k in data.files}
+        arrays = {k: _c_order(data[k]) for k in data.files}
     return NpzContent(arrays, path, what)
+
+
+def _c_order(a: np.ndarray) -> np.ndarray:
+    return a if a.flags.c_contiguous else np.ascontiguousarray(a)
+
+
+def save_npz_lzma(file: Any, arrays: Mapping[str, Any]) -> None:
+    """Write ``arrays`` as an ``.npz`` whose members are LZMA-compressed, tables column by column.
+
+    A plain ``.npz``: ``numpy.load`` reads it (Python's :mod:`zipfile` decompresses LZMA members)
+    and gives back equal arrays; a 2-D or larger array is stored in Fortran order (the ``.npy``
+    header says so), so each column's smooth samples sit together. On a bowtie layer's 100 Hz
+    trace (173,103 ticks, float32 poses) the file is 17.6 MB against 24.0 MB deflated as
+    ``numpy.savez_compressed`` writes it (18.5 MB in row order), for about 15 s of one core
+    against 3 s. The same arrays give the same bytes (zip members carry
+    zipfile's fixed 1980 date, as ``numpy.savez`` writes them).
+
+    Parameters
+    ----------
+    file : str, Path or binary file object
+    arrays : mapping of str to array-like
+        Member names without ``.npy``.
+    """
+    import zipfile
+
+    with zipfile.ZipFile(file, "w", compression=zipfile.ZIP_LZMA, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            a = np.asanyarray(value)
+            if a.ndim >= 2:
+                a = np.asfortranarray(a)
+            with zf.open(name + ".npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, a, allow_pickle=False)
 
 
 class FolderFile:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armstone.io.artifact_files import LayerFile, open_npz
+from armstone.io.artifact_files import LayerFile, open_npz, save_npz_lzma
 from armstone.sim.trace import SimTrace
 
 FORMAT = "armstone.sim.bead/1"
@@ -74,12 +74,13 @@ class DepositedBead(LayerFile):
         return self.layer, self.xyz_m, self.s_m, self.extruding
 
     def save(self, path: str | Path) -> Path:
-        """Write ``bead.npz``, zip-deflated (the times and arc lengths halve; 1.12 -> 0.58 MB a smoke layer)."""
+        """Write ``bead.npz`` with LZMA members, the positions column by column
+        (:func:`armstone.io.artifact_files.save_npz_lzma`; a bowtie layer's 3.55 MB deflated become 2.11 MB)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
-            np.savez_compressed(f, format=np.asarray(FORMAT), layer=np.asarray(self.layer, dtype=np.int64), t_s=self.t_s,
-                     xyz_m=self.xyz_m, s_m=self.s_m, extruding=self.extruding)
+            save_npz_lzma(f, {"format": np.asarray(FORMAT), "layer": np.asarray(self.layer, dtype=np.int64),
+                              "t_s": self.t_s, "xyz_m": self.xyz_m, "s_m": self.s_m, "extruding": self.extruding})
         return path
 
     @classmethod

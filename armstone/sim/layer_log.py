@@ -24,7 +24,8 @@ layers of a run follow one another. Topics:
     Each injected fault at its onset, each stop and each resume of a recovery
     (:mod:`armstone.sim.recovery`), and how the layer ended.
 
-Metadata ``armstone.layer``: one key per fact (lists joined with ``, ``, nested keys dotted).
+The doubles of ``/tf`` and the plots are on the trace's 2^-20 grid in float32 (:func:`log_values`):
+the trace they come from is stored so. Metadata ``armstone.layer``: one key per fact (lists joined with ``, ``, nested keys dotted).
 Nothing wall-clock goes in (no solve times, no wall time): the log is the same for the same
 inputs. Solve times are in the layer's timings file beside it.
 """
@@ -41,7 +42,7 @@ import numpy as np
 from armstone.io.foxglove_log import FoxgloveLog, encode_frame_transforms, plot_schema, timestamp
 from armstone.sim.log_robot import RobotForLog, link_frames
 from armstone.sim.timeline import rate_ticks
-from armstone.sim.trace import TIMING_META, SimTrace, wrap_angle
+from armstone.sim.trace import GRID, TIMING_META, SimTrace, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,22 @@ class LogRates:
     scene_point_spacing_m: float
     compression: str = "zstd"
     state_rate_hz: float | None = None  # /state; None: plot_rate_hz
+
+
+def log_values(a: np.ndarray, grid: bool = True) -> np.ndarray:
+    """``a`` as the log's doubles carry it: on the trace's 2^-20 grid (:data:`armstone.sim.trace.GRID`),
+    rounded to float32, held as float64.
+
+    The log is drawn from the trace as stored (float32 on that grid): a value computed from it (a
+    link frame from the joints, an error from two poses) is no more accurate, and its float64 low
+    bits are noise that does not compress. Rounded, the zeroed bits do: bowtie layer 0's log
+    28.1 -> 22.1 MB with float32 alone (/tf 12.5 -> 7.3 MB, /errors 3.8 -> 3.1 MB), 18.9 MB on the
+    grid. ``grid=False``: float32 alone (the barriers, stored so).
+    """
+    a = np.asarray(a, dtype=np.float64)
+    if grid:
+        a = np.round(a / GRID) * GRID
+    return a.astype(np.float32).astype(np.float64)
 
 
 def _every(t_s: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -263,7 +280,8 @@ def write_layer_log(
         if len(idx):
             frames, xyz, quat = _frames(trace, idx, robot)
             quat_xyzw = np.concatenate([quat[..., 1:], quat[..., :1]], axis=-1)
-            w.transforms("/tf", t_ns_all[idx], encode_frame_transforms(t_ns_all[idx], frames, xyz, quat_xyzw))
+            w.transforms("/tf", t_ns_all[idx], encode_frame_transforms(t_ns_all[idx], frames, log_values(xyz),
+                                                                       log_values(quat_xyzw)))
 
         idx = _every(t, rates.scene_rate_hz)
         if len(idx):
@@ -294,19 +312,19 @@ def write_layer_log(
             vals = np.column_stack([np.linalg.norm(err, axis=1), err, be, np.minimum(trace.region_r_minus[idx], 1e9),
                                     np.minimum(trace.region_r_plus[idx], 1e9),
                                     trace.outside_region()[idx].astype(float), np.linalg.norm(loc[:, :2], axis=1)])
-            w.plot("/errors", plot_schema("armstone.TrackingError", names), t_ns_all[idx], vals)
+            w.plot("/errors", plot_schema("armstone.TrackingError", names), t_ns_all[idx], log_values(vals))
         idx = _every(t, rates.plot_rate_hz if rates.state_rate_hz is None else rates.state_rate_hz)
         if len(idx):
             names = ([f"q{i + 1}_rad" for i in range(6)] + ["v_x_mps", "v_y_mps", "omega_radps"]
                      + [f"qd{i + 1}_radps" for i in range(6)] + ["base_v_x_mps", "base_v_y_mps", "base_omega_radps"])
             vals = np.column_stack([trace.q[idx], trace.u_cmd[idx, :3], trace.u_cmd[idx, 3:], trace.base_vel_true[idx]])
-            w.plot("/state", plot_schema("armstone.RobotState", names), t_ns_all[idx], vals)
+            w.plot("/state", plot_schema("armstone.RobotState", names), t_ns_all[idx], log_values(vals))
 
         upd = np.flatnonzero(trace.mpc_update)
         if len(upd):
             names = ["iterations"] + [f"barrier_{n}" for n in trace.barrier_names]
             vals = np.column_stack([trace.iterations[upd], trace.barrier[upd]])
-            w.plot("/solver", plot_schema("armstone.SolverStats", names), t_ns_all[upd], vals)
+            w.plot("/solver", plot_schema("armstone.SolverStats", names), t_ns_all[upd], log_values(vals, grid=False))
 
         t_first = float(t[0]) if len(t) else 0.0
         for ns, level, msg in fault_log_entries(trace.meta):

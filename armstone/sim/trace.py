@@ -24,11 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from armstone.io.artifact_files import LayerFile, open_npz
+from armstone.io.artifact_files import LayerFile, open_npz, save_npz_lzma
 
-FORMAT = "armstone.sim.trace/5"
-#: Formats still read: /4 had no ``nozzle_speed_plan`` (read as NaN); /3 stored every float as float64; /2 also held the wall-clock fields
+FORMAT = "armstone.sim.trace/6"
+#: Formats still read: /5 had its float32 fields off the :data:`GRID` (read alike), in deflated members; /4 had no
+#: ``nozzle_speed_plan`` (read as NaN); /3 stored every float as float64; /2 also held the wall-clock fields
 #: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
+_FORMAT_V5 = "armstone.sim.trace/5"
 _FORMAT_V4 = "armstone.sim.trace/4"
 _FORMAT_V3 = "armstone.sim.trace/3"
 _FORMAT_V2 = "armstone.sim.trace/2"
@@ -47,9 +49,31 @@ TIMING_META = ("wall_time_s", "cpu_time_s", "replan_time_s", "replan_time_max_s"
 #: resolves and below the servo's 0.6 mrad tracking; the closed loop and the simulate metrics use
 #: the float64 arrays before they are written. Time ``t_s`` and arc length ``s_m`` stay float64:
 #: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
-#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated).
+#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated, 17.6 MB as LZMA).
 FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
            "ee_ref", "ee_true", "barrier", "nozzle_speed_plan")
+#: The absolute step the :data:`FLOAT32` fields but ``barrier`` are rounded to before float32: 2^-20
+#: (9.5e-7 m, rad, m/s, rad/s, or quaternion units). The rounding, at most 4.8e-7, is 1/2000 of the
+#: 1 mm the evaluation resolves, and below the 5e-7 of the command CSV's velocities
+#: (:data:`armstone.io.commands_csv.VELOCITY_FORMAT`), which is what a robot is handed. Float32 alone
+#: keeps 0.06-0.24 um below 4 m, but those low bits are noise that no compressor shrinks; on the
+#: grid they are zeros: bowtie layer 0's trace 17.6 -> 11.9 MB (commands 5.3 -> 2.9 MB, nozzle pose
+#: 3.2 -> 1.9 MB, joints 2.9 -> 1.8 MB). A power of two, so the grid values are exact in float32 below
+#: 16 (every field here: poses within metres of the origin, velocities under 1 m/s). ``barrier``
+#: keeps float32 alone: its sign near zero is what it says.
+GRID = 2.0 ** -20
+GRIDDED = tuple(name for name in FLOAT32 if name != "barrier")
+
+
+def stored_values(name: str, a: np.ndarray) -> np.ndarray:
+    """Field ``name``'s values as ``trace.npz`` stores them: float32, on :data:`GRID` if it is
+    :data:`GRIDDED`; other fields unchanged. Any shape."""
+    if name not in FLOAT32:
+        return np.asarray(a)
+    a = np.asarray(a, dtype=np.float64)
+    if name in GRIDDED:
+        a = np.round(a / GRID) * GRID
+    return a.astype(np.float32)
 
 #: Array fields and their trailing shapes (``None`` is the barrier count, known per trace).
 _ARRAYS: dict[str, tuple[int | None, ...]] = {
@@ -228,9 +252,7 @@ class SimTrace(LayerFile):
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Every result field as a numpy array (meta and barrier names as JSON strings), without
         the wall-clock ones (:meth:`timing_arrays`)."""
-        out = {name: np.asarray(getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
-        for name in FLOAT32:
-            out[name] = out[name].astype(np.float32)
+        out = {name: stored_values(name, getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
         out["layer"] = np.asarray(self.layer, dtype=np.int64)
         out["barrier_names"] = np.asarray(json.dumps(self.barrier_names))
         meta = {k: v for k, v in self.meta.items() if k not in TIMING_META}
@@ -239,10 +261,10 @@ class SimTrace(LayerFile):
         return out
 
     def as_stored(self) -> SimTrace:
-        """A copy with the :data:`FLOAT32` fields rounded to float32 (held as float64): what
-        :meth:`load` gives back from the file :meth:`save` writes."""
-        return replace(self, **{name: np.asarray(getattr(self, name)).astype(np.float32).astype(np.float64)
-                                            for name in FLOAT32})
+        """A copy with the :data:`FLOAT32` fields rounded as stored (:func:`stored_values`, held as
+        float64): what :meth:`load` gives back from the file :meth:`save` writes."""
+        return replace(self, **{name: stored_values(name, getattr(self, name)).astype(np.float64)
+                                for name in FLOAT32})
 
     def timing_arrays(self) -> dict[str, np.ndarray]:
         """The wall-clock fields: each solve's time and the layer's wall and CPU time, s."""
@@ -253,17 +275,18 @@ class SimTrace(LayerFile):
         return out
 
     def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
-        """Write ``trace.npz`` (the :data:`FLOAT32` fields in float32, zip-deflated: 41 % smaller
-        again, since references, regions and flags repeat; on smoke's 272 s layer 6.5 MB become
-        3.8 MB, written in 0.9 s by the stage's process while its workers simulate, read back in
-        0.16 s), and the wall-clock fields to ``timings_path`` (left out when it is None)."""
+        """Write ``trace.npz`` (the :data:`FLOAT32` fields in float32; LZMA members, tables column
+        by column, :func:`armstone.io.artifact_files.save_npz_lzma`: a bowtie layer's 24.0 MB
+        deflated become 17.6 MB, references, regions and flags repeating), and the wall-clock
+        fields to ``timings_path`` (left out when it is None; compressed the same way: the
+        solve times are NaN between solves, 1.39 -> 0.14 MB a bowtie layer)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
-            np.savez_compressed(f, **self.to_arrays())
+            save_npz_lzma(f, self.to_arrays())
         if timings_path is not None:
             with Path(timings_path).open("wb") as f:
-                np.savez(f, **self.timing_arrays())
+                save_npz_lzma(f, self.timing_arrays())
         return path
 
     @classmethod
@@ -288,7 +311,7 @@ class SimTrace(LayerFile):
         """
         with open_npz(Path(path), cls.WHAT) as data:
             fmt = str(data["format"]) if "format" in data.files else None
-            if fmt not in (FORMAT, _FORMAT_V4, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
+            if fmt not in (FORMAT, _FORMAT_V5, _FORMAT_V4, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
             if fmt == _FORMAT_V1:
                 kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS
@@ -305,7 +328,7 @@ class SimTrace(LayerFile):
         n = len(kwargs["t_s"])
         for name in WALL_CLOCK:
             kwargs.setdefault(name, np.full(n, np.nan))
-        if fmt in (FORMAT, _FORMAT_V4, _FORMAT_V3):
+        if fmt in (FORMAT, _FORMAT_V5, _FORMAT_V4, _FORMAT_V3):
             if timings_path is not None and Path(timings_path).is_file():
                 with open_npz(Path(timings_path), cls.WHAT) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:

@@ -19,8 +19,10 @@ reports them for the layers it reused. The robot senses and acts late
 (``delay:``, about 50-60 ms by default) and the MPC predicts over it (``mpc.delay_compensation``).
 The layers run at once on the engine's workers (``ctx.map``: each takes nothing from the others);
 their files are written and committed in layer order by this process, off the simulation's loop,
-which only fills preallocated arrays. Version 5: the trace's poses, commands and barriers are
-float32 (:data:`armstone.sim.trace.FLOAT32`), and the trace is deflated. A layer that diverges
+which only fills preallocated arrays. The trace's poses, commands and barriers are float32
+(:data:`armstone.sim.trace.FLOAT32`), poses and commands on a 2^-20 grid (:data:`armstone.sim.trace.GRID`),
+and the trace, bead and timings files have LZMA members (plain ``.npz``,
+:func:`armstone.io.artifact_files.save_npz_lzma`); the log's doubles are on the same grid. A layer that diverges
 is a result, not a failure: it stops there, its files hold what it did up to then, its metrics
 say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and report measure
 it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
@@ -452,7 +454,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot):
 
 STAGE = StageDef(
     name="simulate",
-    version="10",  # 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="11",  # 11: leaner files (issue 16, bowtie layer 0 73.1 -> 48.3 MB, benchmarks/bench_log_size.py): trace poses and commands on a 2^-20 grid (trace/6), trace, bead and timings as LZMA .npz, the log's doubles on the grid in float32; commands.csv unchanged; 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={

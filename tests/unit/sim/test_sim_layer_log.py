@@ -11,7 +11,8 @@ from mcap.reader import make_reader
 from test_sim_trace import random_trace
 
 from armstone.robot.rotations import matrix_from_quat_wxyz, quat_wxyz_from_matrix
-from armstone.sim.layer_log import LogRates, write_layer_log
+from armstone.sim.layer_log import LogRates, log_values, write_layer_log
+from armstone.sim.trace import GRID
 
 ROOT = Path(__file__).resolve().parents[3]
 ROBOT_JSON = ROOT / "tests" / "data" / "armstone_robot" / "robot.json"
@@ -98,15 +99,23 @@ def test_topics_schemas_times_and_frames(tmp_path, robot):
         A[:3, 3] = [x.translation.x, x.translation.y, x.translation.z]
         return A
 
-    # world -> base -> nozzle_true is the true nozzle; chaining the links is the FK of the true joints.
-    np.testing.assert_allclose((T(tfs[0]) @ T(tfs[1]))[:3, 3], tr.ee_true[k, :3], atol=1e-9)
+    # Every double is on the trace's 2^-20 grid in float32 (log_values leaves it as it is).
+    vals = np.array([[x.translation.x, x.translation.y, x.translation.z, x.rotation.w, x.rotation.x, x.rotation.y,
+                      x.rotation.z] for x in tfs])
+    np.testing.assert_array_equal(log_values(vals), vals)
+    # world -> base -> nozzle_true is the true nozzle; chaining the links is the FK of the true joints. Each
+    # value is off by at most half a grid step (GRID / 2 = 4.8e-7): per transform 4.8e-7 m of translation and
+    # about 2 x 4 x 4.8e-7 rad of rotation, which a lever of at most 1.5 m turns into 6e-6 m; ten transforms
+    # chained (world .. nozzle), 6.5e-5 m at most.
+    bound = 10 * (GRID / 2 + 1.5 * 8 * GRID / 2)
+    np.testing.assert_allclose((T(tfs[0]) @ T(tfs[1]))[:3, 3], tr.ee_true[k, :3], atol=2 * (GRID / 2 + 1.5 * 8 * GRID / 2))
     chain = T(tfs[0])
     for x in tfs[4:]:
         chain = chain @ T(x)
     from armstone.robot.kinematics import WholeBodyKinematics
 
     fk = WholeBodyKinematics.from_model(model).world2nozzle(tr.base_true[k], tr.q[k])
-    np.testing.assert_allclose(chain[:3, 3], fk[:3, 3] if fk.shape == (4, 4) else fk[:3], atol=1e-9)
+    np.testing.assert_allclose(chain[:3, 3], fk[:3, 3] if fk.shape == (4, 4) else fk[:3], atol=bound)
     # The arm's visuals: a mesh per moving link, embedded, each locked to its link's frame.
     ents = by["/scene/robot"][0][1].entities
     models = {e.frame_id: e.models[0] for e in ents if e.models}
@@ -116,7 +125,8 @@ def test_topics_schemas_times_and_frames(tmp_path, robot):
     urdf = by["/robot_description"][0][1]
     assert urdf[:4] == b"\x00\x01\x00\x00" and b"<robot" in urdf and urdf.endswith(b"\x00")
     err = by["/errors"][10][1]
-    assert err.ee_error_mm == pytest.approx(tr.ee_error_m()[20] * 1e3, rel=1e-12)
+    v = tr.ee_error_m()[20] * 1e3
+    assert abs(err.ee_error_mm - v) <= GRID / 2 + v * 2.0**-24  # half a grid step, then float32's rounding
     log = by["/log"][0][1]
     assert log.level == 2 and "complete" in log.message
     assert meta["armstone.layer"]["layer"] == str(tr.layer)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armstone.sim.trace import FLOAT32, SimTrace, wrap_angle
+from armstone.sim.trace import FLOAT32, GRID, GRIDDED, SimTrace, stored_values, wrap_angle
 
 
 def random_trace(rng: np.random.Generator, n: int = 50, nb: int = 2) -> SimTrace:
@@ -35,8 +35,9 @@ def test_save_load_round_trip(tmp_path):
         for name in SimTrace.field_names():
             a, b = getattr(tr, name), getattr(back, name)
             if isinstance(a, np.ndarray):
-                # poses, commands and barriers are stored as float32 and read back as float64
-                np.testing.assert_array_equal(a.astype(np.float32) if name in FLOAT32 else a, b)
+                # poses, commands and barriers are stored as float32 (poses and commands on the grid) and read
+                # back as float64
+                np.testing.assert_array_equal(stored_values(name, a), b)
                 assert a.dtype == b.dtype
             else:
                 assert a == b
@@ -79,11 +80,11 @@ def test_a_version_2_trace_reads_its_own_solve_times(tmp_path):
     assert v2.meta["wall_time_s"] == 1.5
 
 
-def test_float32_fields_keep_a_tenth_of_a_micrometre_and_a_version_3_trace_reads_in_full(tmp_path):
+def test_float32_fields_keep_half_a_micrometre_and_a_version_3_trace_reads_in_full(tmp_path):
     tr = random_trace(np.random.default_rng(7), n=200)
     tr.ee_true[:, :3] += np.array([3.9, -3.9, 0.5])  # a few metres from the origin, as on a bowtie
     back = SimTrace.load(tr.save(tmp_path / "t.npz"))
-    assert np.max(np.abs(back.ee_true[:, :3] - tr.ee_true[:, :3])) < 2.5e-7
+    assert np.max(np.abs(back.ee_true[:, :3] - tr.ee_true[:, :3])) <= GRID / 2  # 4.8e-7 m
     np.testing.assert_array_equal(back.t_s, tr.t_s)  # time and arc length stay float64
     old = {**tr.to_arrays(), "format": np.asarray("armstone.sim.trace/3")}
     old.update({name: getattr(tr, name) for name in FLOAT32})  # /3 wrote float64
@@ -96,7 +97,7 @@ def test_the_planned_nozzle_speed_round_trips_and_a_version_4_trace_has_none(tmp
     assert tr.nozzle_speed_plan.shape == (100, 2) and np.isnan(tr.nozzle_speed_plan).all()  # not recorded
     tr.nozzle_speed_plan = np.random.default_rng(9).random((100, 2)) * 0.05
     back = SimTrace.load(tr.save(tmp_path / "t.npz"))
-    np.testing.assert_allclose(back.nozzle_speed_plan, tr.nozzle_speed_plan, rtol=1e-7)
+    np.testing.assert_allclose(back.nozzle_speed_plan, tr.nozzle_speed_plan, rtol=0, atol=GRID / 2)
     old = {k: v for k, v in tr.to_arrays().items() if k != "nozzle_speed_plan"}
     old["format"] = np.asarray("armstone.sim.trace/4")
     np.savez(tmp_path / "v4.npz", **old)
@@ -170,8 +171,8 @@ def test_new_region_fields_round_trip_and_a_version_1_trace_reads_its_symmetric_
     rng = np.random.default_rng(7)
     tr = random_trace(rng)
     back = SimTrace.load(tr.save(tmp_path / "t.npz"))
-    np.testing.assert_array_equal(back.region_r_minus, tr.region_r_minus.astype(np.float32))
-    np.testing.assert_array_equal(back.region_r_plus, tr.region_r_plus.astype(np.float32))
+    np.testing.assert_array_equal(back.region_r_minus, stored_values("region_r_minus", tr.region_r_minus))
+    np.testing.assert_array_equal(back.region_r_plus, stored_values("region_r_plus", tr.region_r_plus))
     assert not np.array_equal(back.region_r_minus, back.region_r_plus)
     old = {**tr.to_arrays(), "solve_time_s": tr.solve_time_s, "region_r_minus": tr.region_r_minus}
     old["format"] = np.asarray("armstone.sim.trace/1")
@@ -192,3 +193,27 @@ def test_as_stored_is_what_the_file_gives_back(tmp_path):
         np.testing.assert_array_equal(getattr(stored, name), getattr(back, name))
     np.testing.assert_array_equal(stored.t_s, tr.t_s)  # float64 fields untouched
     assert tr.ee_true.dtype == np.float64 and not np.array_equal(tr.ee_true, stored.ee_true)  # the original kept
+
+
+def test_the_file_is_a_plain_npz_with_poses_and_commands_on_the_grid(tmp_path):
+    """numpy.load reads trace.npz (LZMA members, tables column by column) and gives the stored arrays;
+    SimTrace.load hands them on C-ordered; the gridded fields are whole multiples of GRID, barrier is not."""
+    tr = random_trace(np.random.default_rng(11), n=80, nb=2)
+    tr.region_r_plus[3] = np.inf  # no region: inf stays inf
+    path = tr.save(tmp_path / "t.npz")
+    want = tr.to_arrays()
+    with np.load(path, allow_pickle=False) as data:
+        assert sorted(data.files) == sorted(want)
+        for name in want:
+            np.testing.assert_array_equal(data[name], want[name])
+            assert data[name].dtype == want[name].dtype
+        assert data["q"].flags.f_contiguous and not data["q"].flags.c_contiguous
+    back = SimTrace.load(path)
+    assert all(getattr(back, name).flags.c_contiguous for name in FLOAT32)
+    for name in GRIDDED:
+        v = getattr(back, name)
+        fin = v[np.isfinite(v)]
+        np.testing.assert_array_equal(fin / GRID, np.round(fin / GRID))
+    assert np.isinf(back.region_r_plus[3]).all()
+    assert not np.array_equal(back.barrier / GRID, np.round(back.barrier / GRID))  # float32 alone
+    np.testing.assert_array_equal(back.barrier, tr.barrier.astype(np.float32))
