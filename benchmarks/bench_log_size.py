@@ -1,12 +1,14 @@
-"""Size of a simulate artifact per simulated second, and what it makes for the bowtie (issue 16's
-target: one bowtie simulate artifact under 250 MB; 766 MB before).
+"""Size of a simulate artifact per layer and per simulated second, and what it makes for the bowtie
+(issue 16's target: one bowtie simulate artifact under 250 MB; 766 MB at simulate version 6, 355 MB
+at version 10: bowtie layer 0 was trace 24.0, log 28.1, commands 16.1, bead 3.5, timings 1.4 MB).
 
     .venv/bin/python benchmarks/bench_log_size.py [ARTIFACT_DIR] [--simulated-s 8655]
 
-ARTIFACT_DIR defaults to the newest simulate artifact of ``./.armstone`` (run smoke first). Each
-file kind's bytes are summed over the layers and divided by the simulated seconds the artifact
-holds (its layers' trace length); ``--simulated-s`` scales that to another run (the bowtie's five
-layers: 8,655 s). Sizes are deterministic: no load caveat.
+ARTIFACT_DIR defaults to the newest simulate artifact of ``./.armstone`` (run smoke first:
+``armstone pipeline run pipelines/smoke.yaml --until simulate``). It prints each layer's files (MB)
+and simulated seconds; then each file kind's bytes summed over the layers and divided by the
+simulated seconds the artifact holds (its layers' trace length); ``--simulated-s`` scales that to
+another run (the bowtie's five layers: 8,655 s). Sizes are deterministic: no load caveat.
 """
 
 from __future__ import annotations
@@ -43,13 +45,21 @@ def main() -> None:
 
     simulated = 0.0
     sizes: dict[str, int] = defaultdict(int)
-    for layer in sorted(art.glob("layer*/")):
-        simulated += SimTrace.load(layer / "trace.npz").duration_s
-        for f in layer.iterdir():
-            if f.is_file():
-                sizes[f.name] += f.stat().st_size
+    rows = []
+    for layer in sorted(art.glob("layer*/"), key=lambda p: int(p.name[5:]) if p.name[5:].isdigit() else -1):
+        dur = SimTrace.load(layer / "trace.npz").duration_s
+        simulated += dur
+        files = {f.name: f.stat().st_size for f in layer.iterdir() if f.is_file()}
+        for name, b in files.items():
+            sizes[name] += b
+        rows.append((layer.name, dur, files))
     total = sum(sizes.values())
     print(f"{art.name[:12]}: {simulated:.1f} simulated s, {total / 1e6:.2f} MB")
+    names = sorted(sizes, key=lambda n: -sizes[n])
+    print(f"  {'layer':8s} {'sim s':>8s} " + " ".join(f"{n:>13s}" for n in names) + f" {'all, MB':>9s}")
+    for name, dur, files in rows:
+        print(f"  {name:8s} {dur:8.1f} " + " ".join(f"{files.get(n, 0) / 1e6:13.2f}" for n in names)
+              + f" {sum(files.values()) / 1e6:9.2f}")
     print(f"  {'file':14s} {'kB per sim s':>12s} {'at ' + format(args.simulated_s, '.0f') + ' s, MB':>16s}")
     for name, b in sorted(sizes.items(), key=lambda kv: -kv[1]):
         print(f"  {name:14s} {b / simulated / 1e3:12.2f} {b / simulated * args.simulated_s / 1e6:16.1f}")

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from armstone.pipeline.store import Store
+from armstone.sim.trace import stored_values
 from stage_runner import run_stage
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -87,10 +88,11 @@ def test_export_writes_a_bag_rosbags_reads_back(tmp_path):
 
     assert names == RobotModel.load(ROBOT_DIR / "robot.json").joint_names
     assert [t for t, _ in trajs] == [start, start + 301 * 10_000_000]  # layer 2 starts a tick after layer 0 ended
-    np.testing.assert_allclose(trajs[1][1].points[7].velocities, traces[2].u_cmd[7, 3:])
+    # the bag carries the commands as the trace stores them (stored_values: float32 on the 2^-20 grid)
+    np.testing.assert_array_equal(trajs[1][1].points[7].velocities, stored_values("u_cmd", traces[2].u_cmd[7, 3:]))
     assert twists[0].header.frame_id == "base"
-    assert twists[5].twist.linear.x == pytest.approx(traces[0].u_cmd[5, 0])
-    assert twists[5].twist.angular.z == pytest.approx(traces[0].u_cmd[5, 2])
+    assert twists[5].twist.linear.x == stored_values("u_cmd", traces[0].u_cmd[5, 0])
+    assert twists[5].twist.angular.z == stored_values("u_cmd", traces[0].u_cmd[5, 2])
     # Same config, fresh store: the same bytes (the run start is configured, not the wall clock).
     store2 = Store(tmp_path / "store2")
     art2 = run_stage(STAGE, {"start_time_utc": "2026-03-02T10:00:00Z", "tf_rate_hz": 20.0}, _inputs(store2)[0],

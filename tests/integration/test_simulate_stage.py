@@ -115,7 +115,7 @@ def _stage():
 def test_layers_files_and_metrics(tmp_path, store):
     from armstone.io.commands_csv import read_commands_csv
     from armstone.sim.bead import DepositedBead
-    from armstone.sim.trace import SimTrace
+    from armstone.sim.trace import GRID, SimTrace, stored_values
 
     from armstone.io.run_clock import DEFAULT_RUN_START_UTC, run_start_ns
 
@@ -132,17 +132,18 @@ def test_layers_files_and_metrics(tmp_path, store):
                   "solve_time_p99_ms", "realtime_factor", "base_contact_share"):
             assert f"layer{L}.{k}" in m
         assert 0.05 < m[f"layer{L}.ee_mean_mm"] < 5.0  # the error sources are on: not zero, not lost
-        # the metric is taken before the trace is written; the file's float32 poses keep 0.1 um
+        # the metric is taken before the trace is written; the file's poses keep half a micrometre
         assert m[f"layer{L}.ee_mean_mm"] == pytest.approx(tr.ee_error_m().mean() * 1e3, abs=1e-3)
-        np.testing.assert_array_equal(tr.region_r_minus, np.tile(np.float32(REGION_R_MINUS), (len(tr), 1)))
-        np.testing.assert_array_equal(tr.region_r_plus, np.tile(np.float32(REGION_R_PLUS), (len(tr), 1)))
+        np.testing.assert_array_equal(tr.region_r_minus, stored_values("region_r_minus", np.tile(REGION_R_MINUS, (len(tr), 1))))
+        np.testing.assert_array_equal(tr.region_r_plus, stored_values("region_r_plus", np.tile(REGION_R_PLUS, (len(tr), 1))))
         assert m[f"layer{L}.outside_region_share"] == pytest.approx(tr.outside_region().mean())
         assert m[f"layer{L}.base_contact_share"] == 0.0  # the base stays clear of the band
         bead = DepositedBead.load(art.path(f"layer{L}/bead.npz"))
-        np.testing.assert_allclose(bead.xyz_m, tr.ee_true[:, :3], atol=2.5e-7)  # the bead is the true path
+        np.testing.assert_allclose(bead.xyz_m, tr.ee_true[:, :3], rtol=0, atol=GRID / 2)  # the bead is the true path
         header, data = read_commands_csv(art.path(f"layer{L}/commands.csv"))
         assert len(header) == 10 and data.shape == (len(tr), 10)
-        np.testing.assert_allclose(data[:, 1:], tr.u_cmd, rtol=1.2e-7, atol=5e-7)  # float32 trace; the CSV to 1e-6
+        # the trace's commands on the 2^-20 grid (half a step, 4.8e-7), the CSV's to 1e-6 (5e-7)
+        np.testing.assert_allclose(data[:, 1:], tr.u_cmd, rtol=0, atol=5e-7 + GRID / 2)
         with open(art.path(f"layer{L}/log.mcap"), "rb") as f:
             reader = make_reader(f)
             summary = reader.get_summary()
