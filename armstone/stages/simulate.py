@@ -125,8 +125,10 @@ class LogConfig(StageConfig):
                                      "arm's 13 frames a tick were most of the log: smoke's logs scaled to the "
                                      "bowtie's 8,655 s were 471 MB, 170 MB with /tf at 25 Hz, /errors at 50 Hz "
                                      "and float32 values; trace.npz keeps every tick)")
-    plot_rate_hz: Hertz = Field(50.0, ge=0, description="/errors rate, Hz (chosen here: every 2nd tick, "
-                                "enough to plot a 30 Hz controller's errors; the metrics and trace.npz use every tick)")
+    plot_rate_hz: Hertz = Field(25.0, ge=0, description="/errors rate, Hz (chosen here: every 4th tick, with /tf, "
+                                "40 ms apart: its 12.5 Hz Nyquist covers the 1-10 Hz band of the arm's jitter and the "
+                                "base's stick-slip; 50 Hz cost a bowtie layer's log 2.6 MB more; the metrics and "
+                                "trace.npz use every tick)")
     state_rate_hz: Hertz = Field(20.0, ge=0, description="/state rate (joints, commands), Hz (chosen here: enough to plot them; every 100 Hz command is in commands.csv, and half a million messages a layer would dominate writing the log)")
     scene_rate_hz: Hertz = Field(1.0, ge=0, description="/scene/bead updates a second (chosen here: each adds the bead laid since the last)")
     scene_point_spacing_m: Metres = Field(0.005, ge=0, description="spacing of the static paths' points, m (chosen here: twice the task's 2.5 mm sampling)")

@@ -34,7 +34,7 @@ log:
   mcap: true
   csv: true
   transform_rate_hz: 25   # chosen here: /tf every 4th tick, a steady 40 ms (the 3D view's playback; trace.npz keeps 100 Hz)
-  plot_rate_hz: 50        # chosen here: /errors every 2nd tick (metrics and trace.npz keep every tick)
+  plot_rate_hz: 25        # chosen here: /errors every 4th tick, with /tf (metrics and trace.npz keep every tick)
   state_rate_hz: 20       # /state: joints and commands (all 100 Hz commands are in commands.csv)
   scene_rate_hz: 1
   scene_point_spacing_m: 0.005
