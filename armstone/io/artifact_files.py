@@ -97,11 +97,11 @@ def save_npz_lzma(file: Any, arrays: Mapping[str, Any]) -> None:
 
     A plain ``.npz``: ``numpy.load`` reads it (Python's :mod:`zipfile` decompresses LZMA members)
     and gives back equal arrays; a 2-D or larger array is stored in Fortran order (the ``.npy``
-    header says so), so each column's smooth samples sit together. On a bowtie layer's 100 Hz
-    trace (173,103 ticks, float32 poses) the file is 17.6 MB against 24.0 MB deflated as
-    ``numpy.savez_compressed`` writes it (18.5 MB in row order), for about 15 s of one core
-    against 3 s. The same arrays give the same bytes (zip members carry
-    zipfile's fixed 1980 date, as ``numpy.savez`` writes them).
+    header says so), so each column's smooth samples sit together. A bowtie layer's 100 Hz trace
+    (173,103 ticks, float32 on :data:`armstone.sim.trace.GRID`) is 11.0 MB against 18.9 MB as
+    ``numpy.savez_compressed`` writes it (16.8 MB deflated column by column), for about 19 s of one
+    core against 3 s; reading it back takes 1.0 s against 0.2 s. The same arrays give the same
+    bytes (zip members carry zipfile's fixed 1980 date, as ``numpy.savez`` writes them).
 
     Parameters
     ----------

@@ -49,7 +49,7 @@ TIMING_META = ("wall_time_s", "cpu_time_s", "replan_time_s", "replan_time_max_s"
 #: resolves and below the servo's 0.6 mrad tracking; the closed loop and the simulate metrics use
 #: the float64 arrays before they are written. Time ``t_s`` and arc length ``s_m`` stay float64:
 #: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
-#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated, 17.6 MB as LZMA).
+#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated; 11 MB on the grid as LZMA).
 FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
            "ee_ref", "ee_true", "barrier", "nozzle_speed_plan")
 #: The absolute step the :data:`FLOAT32` fields but ``barrier`` are rounded to before float32: 2^-20
@@ -57,7 +57,7 @@ FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus
 #: 1 mm the evaluation resolves, and below the 5e-7 of the command CSV's velocities
 #: (:data:`armstone.io.commands_csv.VELOCITY_FORMAT`), which is what a robot is handed. Float32 alone
 #: keeps 0.06-0.24 um below 4 m, but those low bits are noise that no compressor shrinks; on the
-#: grid they are zeros: bowtie layer 0's trace 17.6 -> 11.9 MB (commands 5.3 -> 2.9 MB, nozzle pose
+#: grid they are zeros: bowtie layer 0's trace 17.6 -> 11.0 MB (commands 5.3 -> 2.9 MB, nozzle pose
 #: 3.2 -> 1.9 MB, joints 2.9 -> 1.8 MB). A power of two, so the grid values are exact in float32 below
 #: 16 (every field here: poses within metres of the origin, velocities under 1 m/s). ``barrier``
 #: keeps float32 alone: its sign near zero is what it says.
@@ -276,8 +276,8 @@ class SimTrace(LayerFile):
 
     def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
         """Write ``trace.npz`` (the :data:`FLOAT32` fields in float32; LZMA members, tables column
-        by column, :func:`armstone.io.artifact_files.save_npz_lzma`: a bowtie layer's 24.0 MB
-        deflated become 17.6 MB, references, regions and flags repeating), and the wall-clock
+        by column, :func:`armstone.io.artifact_files.save_npz_lzma`: a bowtie layer's trace is
+        11.0 MB, 24.0 MB at format /5, deflated and off the grid), and the wall-clock
         fields to ``timings_path`` (left out when it is None; compressed the same way: the
         solve times are NaN between solves, 1.39 -> 0.14 MB a bowtie layer)."""
         path = Path(path)
