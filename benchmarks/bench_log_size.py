@@ -8,7 +8,9 @@ ARTIFACT_DIR defaults to the newest simulate artifact of ``./.armstone`` (run sm
 ``armstone pipeline run pipelines/smoke.yaml --until simulate``). It prints each layer's files (MB)
 and simulated seconds; then each file kind's bytes summed over the layers and divided by the
 simulated seconds the artifact holds (its layers' trace length); ``--simulated-s`` scales that to
-another run (the bowtie's five layers: 8,655 s). Sizes are deterministic: no load caveat.
+another run (the bowtie's five layers: 8,655 s). A last line scales only what grows with time and
+counts each log's once-written topics (the arm's meshes, the reference paths, earlier beads) once a
+layer, ``--layers`` of them. Sizes are deterministic: no load caveat.
 """
 
 from __future__ import annotations
@@ -35,10 +37,30 @@ def _newest_simulate(store: Path) -> Path:
     return max(found)[1]
 
 
+#: Topics a layer's log writes once, whatever the layer's length: the URDF, the arm's meshes, the
+#: reference paths and the earlier layers' beads (about 1.2 MB a smoke layer, most of it the meshes).
+ONCE = ("/robot_description", "/scene/robot", "/scene/reference", "/scene/earlier_beads")
+
+
+def _once_bytes(mcap_path: Path) -> int:
+    """Bytes of a log's once-written topics, each topic's messages zstd-compressed together (level 3,
+    the writer's): what the log holds that does not grow with simulated time."""
+    import zstandard
+    from mcap.reader import make_reader
+
+    blobs: dict[str, list[bytes]] = defaultdict(list)
+    with mcap_path.open("rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=list(ONCE)):
+            blobs[channel.topic].append(message.data)
+    c = zstandard.ZstdCompressor(level=3)
+    return sum(len(c.compress(b"".join(v))) for v in blobs.values())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("artifact", nargs="?", type=Path)
     ap.add_argument("--simulated-s", type=float, default=8655.0, help="simulated seconds to scale to (bowtie: 8655)")
+    ap.add_argument("--layers", type=int, default=5, help="layers of the run scaled to (bowtie: 5)")
     args = ap.parse_args()
     art = args.artifact or _newest_simulate(ROOT / ".armstone")
     from armstone.sim.trace import SimTrace
@@ -64,6 +86,14 @@ def main() -> None:
     for name, b in sorted(sizes.items(), key=lambda kv: -kv[1]):
         print(f"  {name:14s} {b / simulated / 1e3:12.2f} {b / simulated * args.simulated_s / 1e6:16.1f}")
     print(f"  {'all':14s} {total / simulated / 1e3:12.2f} {total / simulated * args.simulated_s / 1e6:16.1f}"
+          "   (target < 250 MB for the bowtie)")
+    # A layer's one-off messages do not grow with its length: scaling them by simulated time
+    # overstates a run of longer layers (smoke's 272 s layers against the bowtie's 1,731 s).
+    once = sum(_once_bytes(art / name / "log.mcap") for name, _, files in rows if "log.mcap" in files)
+    per_layer = once / len(rows)
+    est = (total - once) / simulated * args.simulated_s + per_layer * args.layers
+    print(f"  the logs' once-written topics ({', '.join(ONCE)}): {per_layer / 1e6:.2f} MB a layer; "
+          f"{args.layers} layers of {args.simulated_s:.0f} s in all, the rest scaled by time: {est / 1e6:.1f} MB"
           "   (target < 250 MB for the bowtie)")
 
 
