@@ -60,6 +60,9 @@ class LayerRunSettings:
     planned_speed_ahead_s : float or None
         Record the nozzle speed the MPC's plan in force predicts this far ahead each tick (the
         extruder's dead time; the trace's ``nozzle_speed_plan``); None: not recorded.
+    retime : armstone.plan.retime_settings.RetimeSettings or None
+        The retiming the layer references were made with (:func:`armstone.sim.retimed.retimed_reference`),
+        recorded in the trace's ``meta["retime"]``; None: not retimed, and no entry.
     """
 
     seed: int
@@ -83,6 +86,7 @@ class LayerRunSettings:
     faults: Any = None
     replan: ReplanSource | None = None
     planned_speed_ahead_s: float | None = None
+    retime: Any = None
 
 
 @dataclass(frozen=True)
@@ -139,6 +143,10 @@ def _run(run: LayerRunSettings, model, ref: LayerReference, on_progress, live, s
                                               planned_speed_ahead_s=run.planned_speed_ahead_s)
         meta = run_meta(s.mode, run.localisation.kind, run.seed, s.region_frame, list(run.error_sources),
                         s.delay_compensation)
+        if run.retime is not None:
+            from armstone.sim.retimed import retime_meta
+
+            meta["retime"] = retime_meta(run.retime)
         if run.faults is not None:
             from armstone.sim.faults import LayerFaults
 
@@ -186,12 +194,12 @@ def _replanner(run: LayerRunSettings, ref: LayerReference):
 
     inputs = load_inputs_cached(src.task_dir, src.irm_dir, src.robot_dir, src.spec)
     problem = inputs.problems([ref.layer])[ref.layer]
-    layer = inputs.task.layers[ref.layer]
     planner, smooth = run.faults.recovery.planner_settings(), SmoothSettings()
 
+    # the rest is time-stamped on the layer's own clock: the task's, or the retimed one (armstone.sim.retimed)
     def replanner(s_from: float, s_printed: float, pose: np.ndarray):
         return replan_rest(problem, src.spec.resolution_m, src.spec.resolution_rad, s_from, s_printed, pose,
-                           layer.s_m, layer.t_s, planner, smooth, src.regions, src.seed)
+                           ref.s_m, ref.t_s, planner, smooth, src.regions, src.seed)
 
     return replanner
 
