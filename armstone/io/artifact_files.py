@@ -79,8 +79,8 @@ class NpzContent(Mapping[str, np.ndarray]):
 
 def open_npz(path: str | Path, what: str) -> NpzContent:
     """Every array of ``path`` (no pickles), loaded eagerly and C-ordered (a file of
-    :func:`save_npz_lzma` stores tables column by column); ``what`` names the artifact (``"the
-    base reference"``) in the error a missing key raises. Usable in a ``with`` block, as
+    :func:`save_npz_lzma` or :func:`save_npz_deflate` stores tables column by column); ``what``
+    names the artifact (``"the base reference"``) in the error a missing key raises. Usable in a ``with`` block, as
     ``numpy.load``; a missing file raises ``FileNotFoundError`` as numpy does."""
     path = Path(path)
     with np.load(path, allow_pickle=False) as data:
@@ -97,11 +97,12 @@ def save_npz_lzma(file: Any, arrays: Mapping[str, Any]) -> None:
 
     A plain ``.npz``: ``numpy.load`` reads it (Python's :mod:`zipfile` decompresses LZMA members)
     and gives back equal arrays; a 2-D or larger array is stored in Fortran order (the ``.npy``
-    header says so), so each column's smooth samples sit together. A bowtie layer's 100 Hz trace
-    (173,103 ticks, float32 on :data:`armstone.sim.trace.GRID`) is 11.0 MB against 18.9 MB as
-    ``numpy.savez_compressed`` writes it (16.8 MB deflated column by column), for about 19 s of one
-    core against 3 s; reading it back takes 1.0 s against 0.2 s. The same arrays give the same
-    bytes (zip members carry zipfile's fixed 1980 date, as ``numpy.savez`` writes them).
+    header says so), so each column's smooth samples sit together. Small and slow: a bowtie layer's
+    bead (173,103 float64 positions) is 2.11 MB against 3.31 MB deflated at level 1, for 3.8 s of
+    one core against 0.15 s; its 100 Hz trace (float32 on :data:`armstone.sim.trace.GRID`, format
+    /6) was 11.0 MB for about 19 s against 3 s deflated, read back in 1.0 s against 0.2 s (the trace
+    is now :func:`save_npz_deflate` of :mod:`armstone.io.grid_delta` steps). The same arrays give the
+    same bytes (zip members carry zipfile's fixed 1980 date, as ``numpy.savez`` writes them).
 
     Parameters
     ----------
@@ -111,7 +112,25 @@ def save_npz_lzma(file: Any, arrays: Mapping[str, Any]) -> None:
     """
     import zipfile
 
-    with zipfile.ZipFile(file, "w", compression=zipfile.ZIP_LZMA, allowZip64=True) as zf:
+    _save_npz(zipfile.ZipFile(file, "w", compression=zipfile.ZIP_LZMA, allowZip64=True), arrays)
+
+
+def save_npz_deflate(file: Any, arrays: Mapping[str, Any], level: int = 1) -> None:
+    """Write ``arrays`` as an ``.npz`` deflated at ``level``, tables column by column.
+
+    As :func:`save_npz_lzma` (a plain ``.npz``, Fortran order for 2-D or larger, the same bytes for
+    the same arrays) with zip's ordinary deflate. Level 1 (chosen here, measured on a bowtie layer's
+    trace as :mod:`armstone.io.grid_delta` steps, ``benchmarks/bench_trace_io.py``): 13.0 MB in 0.44 s
+    of CPU; level 6 (``numpy.savez_compressed``'s) 12.1 MB in 3.1-3.8 s, level 9 11.5 MB in 16 s.
+    """
+    import zipfile
+
+    _save_npz(zipfile.ZipFile(file, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=level, allowZip64=True),
+              arrays)
+
+
+def _save_npz(zf: Any, arrays: Mapping[str, Any]) -> None:
+    with zf:
         for name, value in arrays.items():
             a = np.asanyarray(value)
             if a.ndim >= 2:

@@ -24,12 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from armstone.io.artifact_files import LayerFile, open_npz, save_npz_lzma
+from armstone.io.artifact_files import LayerFile, open_npz, save_npz_deflate
+from armstone.io.grid_delta import from_grid_delta, grid_delta
 
-FORMAT = "armstone.sim.trace/6"
-#: Formats still read: /5 had its float32 fields off the :data:`GRID` (read alike), in deflated members; /4 had no
+FORMAT = "armstone.sim.trace/7"
+#: Formats still read: /6 stored every :data:`GRIDDED` field as its float32 values, in LZMA members
+#: (:func:`armstone.io.artifact_files.save_npz_lzma`; the same values, 11.0 MB a bowtie layer, but 19 s
+#: of CPU to write against 0.44 s); /5 had its float32 fields off the :data:`GRID` (read alike), in deflated members; /4 had no
 #: ``nozzle_speed_plan`` (read as NaN); /3 stored every float as float64; /2 also held the wall-clock fields
 #: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
+_FORMAT_V6 = "armstone.sim.trace/6"
 _FORMAT_V5 = "armstone.sim.trace/5"
 _FORMAT_V4 = "armstone.sim.trace/4"
 _FORMAT_V3 = "armstone.sim.trace/3"
@@ -49,7 +53,8 @@ TIMING_META = ("wall_time_s", "cpu_time_s", "replan_time_s", "replan_time_max_s"
 #: resolves and below the servo's 0.6 mrad tracking; the closed loop and the simulate metrics use
 #: the float64 arrays before they are written. Time ``t_s`` and arc length ``s_m`` stay float64:
 #: float32 would step by 0.12 ms at a 1,731 s layer's end, and they pair samples with the design.
-#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated; 11 MB on the grid as LZMA).
+#: Half the file: a bowtie layer's trace drops from 79 MB to about 41 MB (24 MB deflated; on the
+#: grid 11 MB as LZMA, 13 MB as deflated step differences, :data:`DELTA_SUFFIX`).
 FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus", "base_vel_true", "q", "u_cmd",
            "ee_ref", "ee_true", "barrier", "nozzle_speed_plan")
 #: The absolute step the :data:`FLOAT32` fields but ``barrier`` are rounded to before float32: 2^-20
@@ -63,6 +68,16 @@ FLOAT32 = ("base_true", "base_est", "base_ref", "region_r_minus", "region_r_plus
 #: keeps float32 alone: its sign near zero is what it says.
 GRID = 2.0 ** -20
 GRIDDED = tuple(name for name in FLOAT32 if name != "barrier")
+#: Format /7 stores a :data:`GRIDDED` field ``f`` whose float32 values are all on the grid (finite; checked
+#: when written, :func:`armstone.io.grid_delta.grid_delta`) as the member ``f.grid_delta``, int32, the
+#: differences along time of its grid steps (the first row the steps themselves), beside
+#: ``f.negative_zero``, int64, the flat indices (C order) of its ``-0.0`` values, with the grid itself in
+#: the member ``grid_step`` (float64); ``f = cumsum(f.grid_delta, axis=0) * grid_step`` in float32, those
+#: indices set to ``-0.0``. A field that is not on the grid (``nozzle_speed_plan`` when not recorded, NaN;
+#: regions' ``inf`` when there were none) keeps its float32 member ``f``, as do ``barrier``, ``t_s``,
+#: ``s_m`` (float64), the bools and the ints.
+DELTA_SUFFIX = ".grid_delta"
+NEGATIVE_ZERO_SUFFIX = ".negative_zero"
 
 
 def stored_values(name: str, a: np.ndarray) -> np.ndarray:
@@ -250,14 +265,28 @@ class SimTrace(LayerFile):
 
     # ------------------------------------------------------------------ persistence
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """Every result field as a numpy array (meta and barrier names as JSON strings), without
-        the wall-clock ones (:meth:`timing_arrays`)."""
+        """Every result field as a numpy array as stored (:func:`stored_values`; meta and barrier
+        names as JSON strings), without the wall-clock ones (:meth:`timing_arrays`); the file holds
+        them so, its on-grid fields as steps (:meth:`file_arrays`)."""
         out = {name: stored_values(name, getattr(self, name)) for name in _ARRAYS if name not in WALL_CLOCK}
         out["layer"] = np.asarray(self.layer, dtype=np.int64)
         out["barrier_names"] = np.asarray(json.dumps(self.barrier_names))
         meta = {k: v for k, v in self.meta.items() if k not in TIMING_META}
         out["meta"] = np.asarray(json.dumps(meta, sort_keys=True))
         out["format"] = np.asarray(FORMAT)
+        return out
+
+    def file_arrays(self) -> dict[str, np.ndarray]:
+        """The members of ``trace.npz``: :meth:`to_arrays` with each :data:`GRIDDED` field that is on
+        the grid as its steps' differences and its ``-0.0`` indices (see :data:`DELTA_SUFFIX`)."""
+        out: dict[str, np.ndarray] = {}
+        for name, a in self.to_arrays().items():
+            coded = grid_delta(a, GRID) if name in GRIDDED else None
+            if coded is None:
+                out[name] = a
+            else:
+                out[name + DELTA_SUFFIX], out[name + NEGATIVE_ZERO_SUFFIX] = coded
+        out["grid_step"] = np.asarray(GRID, dtype=np.float64)
         return out
 
     def as_stored(self) -> SimTrace:
@@ -275,18 +304,20 @@ class SimTrace(LayerFile):
         return out
 
     def save(self, path: str | Path, timings_path: str | Path | None = None) -> Path:
-        """Write ``trace.npz`` (the :data:`FLOAT32` fields in float32; LZMA members, tables column
-        by column, :func:`armstone.io.artifact_files.save_npz_lzma`: a bowtie layer's trace is
-        11.0 MB, 24.0 MB at format /5, deflated and off the grid), and the wall-clock
-        fields to ``timings_path`` (left out when it is None; compressed the same way: the
-        solve times are NaN between solves, 1.39 -> 0.14 MB a bowtie layer)."""
+        """Write ``trace.npz`` (:meth:`file_arrays`: the :data:`FLOAT32` fields in float32, those on
+        the grid as int32 step differences; deflated at level 1, tables column by column,
+        :func:`armstone.io.artifact_files.save_npz_deflate`: a bowtie layer's trace is 13.0 MB written
+        in about 0.5 s of CPU; 11.0 MB in 19 s at format /6, LZMA; 24.0 MB at /5, deflated and off the
+        grid), and the wall-clock fields to ``timings_path`` (left out when it is None; deflated the
+        same way: 0.20 MB a bowtie layer, the solve times NaN between solves; 1.39 MB uncompressed
+        as before format /6, 0.13 MB as LZMA for 0.8 s of CPU against 0.01 s)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
-            save_npz_lzma(f, self.to_arrays())
+            save_npz_deflate(f, self.file_arrays())
         if timings_path is not None:
             with Path(timings_path).open("wb") as f:
-                save_npz_lzma(f, self.timing_arrays())
+                save_npz_deflate(f, self.timing_arrays())
         return path
 
     @classmethod
@@ -311,7 +342,7 @@ class SimTrace(LayerFile):
         """
         with open_npz(Path(path), cls.WHAT) as data:
             fmt = str(data["format"]) if "format" in data.files else None
-            if fmt not in (FORMAT, _FORMAT_V5, _FORMAT_V4, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
+            if fmt not in (FORMAT, _FORMAT_V6, _FORMAT_V5, _FORMAT_V4, _FORMAT_V3, _FORMAT_V2, _FORMAT_V1):
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
             if fmt == _FORMAT_V1:
                 kwargs: dict[str, Any] = {name: data[name] for name in _ARRAYS
@@ -319,6 +350,11 @@ class SimTrace(LayerFile):
                 kwargs["region_r_minus"], kwargs["region_r_plus"] = data["region_r"], data["region_r"]
             else:
                 kwargs = {name: data[name] for name in _ARRAYS if name in data.files}
+            if fmt == FORMAT:
+                for name in GRIDDED:
+                    if name + DELTA_SUFFIX in data.files:
+                        kwargs[name] = from_grid_delta(data[name + DELTA_SUFFIX], data[name + NEGATIVE_ZERO_SUFFIX],
+                                                       float(data["grid_step"]))
             kwargs["layer"] = int(data["layer"])
             kwargs["barrier_names"] = json.loads(str(data["barrier_names"]))
             kwargs["meta"] = json.loads(str(data["meta"]))
@@ -328,7 +364,7 @@ class SimTrace(LayerFile):
         n = len(kwargs["t_s"])
         for name in WALL_CLOCK:
             kwargs.setdefault(name, np.full(n, np.nan))
-        if fmt in (FORMAT, _FORMAT_V5, _FORMAT_V4, _FORMAT_V3):
+        if fmt in (FORMAT, _FORMAT_V6, _FORMAT_V5, _FORMAT_V4, _FORMAT_V3):
             if timings_path is not None and Path(timings_path).is_file():
                 with open_npz(Path(timings_path), cls.WHAT) as tim:
                     if str(tim["format"]) != TIMINGS_FORMAT:

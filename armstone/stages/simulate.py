@@ -21,8 +21,10 @@ The layers run at once on the engine's workers (``ctx.map``: each takes nothing 
 their files are written and committed in layer order by this process, off the simulation's loop,
 which only fills preallocated arrays. The trace's poses, commands and barriers are float32
 (:data:`armstone.sim.trace.FLOAT32`), poses and commands on a 2^-20 grid (:data:`armstone.sim.trace.GRID`),
-and the trace, bead and timings files have LZMA members (plain ``.npz``,
-:func:`armstone.io.artifact_files.save_npz_lzma`); the log's doubles are on the same grid. A layer that diverges
+the trace's poses and commands stored as int32 differences of their grid steps
+(:mod:`armstone.io.grid_delta`, trace/7), trace and timings deflated at level 1
+(:func:`armstone.io.artifact_files.save_npz_deflate`), the bead with LZMA members
+(:func:`armstone.io.artifact_files.save_npz_lzma`), all plain ``.npz``; the log's doubles are on the same grid. A layer that diverges
 is a result, not a failure: it stops there, its files hold what it did up to then, its metrics
 say ``diverged = 1`` and ``diverged_t_s``, the next layers run, and evaluate and report measure
 it; a pipeline that wants to fail on it says so (``require: ["layer*.diverged == 0"]``).
@@ -473,7 +475,7 @@ def _live_view(cfg: SimulateConfig, model, task, robot, log):
 
 STAGE = StageDef(
     name="simulate",
-    version="12",  # 12: leaner files (issue 16, bowtie layer 0 73.2 -> 46.1 MB, the bowtie about 235 MB, benchmarks/bench_log_size.py): trace poses and commands on a 2^-20 grid (trace/6), trace, bead and timings as LZMA .npz, the log's doubles on the grid in float32, /errors at 25 Hz; commands.csv unchanged; 11: retime: (off by default) slows the reference where the path turns, the trace's meta records it and the fixed flow follows the retimed speed (issue 17); 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
+    version="13",  # 13: trace/7: the trace's poses and commands as int32 differences of their 2^-20 grid steps, deflated at level 1 (the same float32 values as trace/6; bowtie layer 0 13.0 MB written in about 0.9 s of CPU against 11.0 MB in 19 s), timings deflated (0.20 MB against 0.13 MB, 0.01 s against 0.8 s), the bead still LZMA (issue 16); 12: leaner files (issue 16, bowtie layer 0 73.2 -> 46.1 MB, the bowtie about 235 MB, benchmarks/bench_log_size.py): trace poses and commands on a 2^-20 grid (trace/6), trace, bead and timings as LZMA .npz, the log's doubles on the grid in float32, /errors at 25 Hz; commands.csv unchanged; 11: retime: (off by default) slows the reference where the path turns, the trace's meta records it and the fixed flow follows the retimed speed (issue 17); 10: the trace records the nozzle speed the MPC's plan in force predicts an extruder dead time ahead (nozzle_speed_plan, trace/5), and the extruder's flow follows it by default (extruder.flow: coupled_plan) (issue 17); 9: clearance of the nozzle and links to the print per layer (print_clearance_min_mm, print_penetration_max_mm), the MPC's clearance term (mpc.print_clearance) and the extruder's bead width (extruder:, bead_width_*) (issue 17); 8: faults mid-print, detection and recovery (issue 18; none by default); 5: parallel layers, lean float32 trace (issue 16); 6: commands.csv comment block, protobuf log on one timeline with the arm (issue 19); 7: leaner files (issue 16): /tf at 25 Hz, /errors at 50 Hz, the log written from the float32 trace as stored, commands.csv velocities to 1e-6, bead.npz deflated
     config=SimulateConfig,
     run=run,
     inputs={

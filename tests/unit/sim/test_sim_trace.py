@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import zipfile
+
 import numpy as np
 import pytest
 
-from armstone.sim.trace import FLOAT32, GRID, GRIDDED, SimTrace, stored_values, wrap_angle
+from armstone.io.artifact_files import save_npz_lzma
+from armstone.sim.trace import (DELTA_SUFFIX, FLOAT32, GRID, GRIDDED, NEGATIVE_ZERO_SUFFIX, SimTrace, stored_values,
+                                wrap_angle)
 
 
 def random_trace(rng: np.random.Generator, n: int = 50, nb: int = 2) -> SimTrace:
@@ -195,25 +199,81 @@ def test_as_stored_is_what_the_file_gives_back(tmp_path):
     assert tr.ee_true.dtype == np.float64 and not np.array_equal(tr.ee_true, stored.ee_true)  # the original kept
 
 
-def test_the_file_is_a_plain_npz_with_poses_and_commands_on_the_grid(tmp_path):
-    """numpy.load reads trace.npz (LZMA members, tables column by column) and gives the stored arrays;
-    SimTrace.load hands them on C-ordered; the gridded fields are whole multiples of GRID, barrier is not."""
+def test_the_file_is_a_plain_npz_with_poses_and_commands_as_grid_steps(tmp_path):
+    """numpy.load reads trace.npz (deflated, tables column by column): the gridded fields are int32
+    differences of their steps, the cumulative sum of which times grid_step is the stored float32 value;
+    barrier, time, bools and ints are stored as they are; SimTrace.load hands everything on C-ordered."""
     tr = random_trace(np.random.default_rng(11), n=80, nb=2)
-    tr.region_r_plus[3] = np.inf  # no region: inf stays inf
+    tr.nozzle_speed_plan = np.random.default_rng(12).random((80, 2)) * 0.05  # recorded: on the grid as well
     path = tr.save(tmp_path / "t.npz")
     want = tr.to_arrays()
+    with zipfile.ZipFile(path) as zf:
+        assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_DEFLATED}
     with np.load(path, allow_pickle=False) as data:
-        assert sorted(data.files) == sorted(want)
-        for name in want:
+        assert float(data["grid_step"]) == GRID
+        assert sorted(data.files) == sorted([n for n in want if n not in GRIDDED] + ["grid_step"]
+                                             + [n + s for n in GRIDDED for s in (DELTA_SUFFIX, NEGATIVE_ZERO_SUFFIX)])
+        for name in GRIDDED:
+            d = data[name + DELTA_SUFFIX]
+            assert d.dtype == np.int32 and d.shape == want[name].shape and (d.ndim == 1 or d.flags.f_contiguous)
+            np.testing.assert_array_equal(np.cumsum(d, axis=0, dtype=np.int64) * data["grid_step"], want[name])
+        for name in set(want) - set(GRIDDED):
             np.testing.assert_array_equal(data[name], want[name])
             assert data[name].dtype == want[name].dtype
-        assert data["q"].flags.f_contiguous and not data["q"].flags.c_contiguous
+        assert data["barrier"].dtype == np.float32 and data["iterations"].dtype == np.int64
     back = SimTrace.load(path)
     assert all(getattr(back, name).flags.c_contiguous for name in FLOAT32)
     for name in GRIDDED:
         v = getattr(back, name)
-        fin = v[np.isfinite(v)]
-        np.testing.assert_array_equal(fin / GRID, np.round(fin / GRID))
-    assert np.isinf(back.region_r_plus[3]).all()
+        np.testing.assert_array_equal(v / GRID, np.round(v / GRID))
     assert not np.array_equal(back.barrier / GRID, np.round(back.barrier / GRID))  # float32 alone
     np.testing.assert_array_equal(back.barrier, tr.barrier.astype(np.float32))
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.asarray(a, dtype=np.float32).view(np.uint32)
+
+
+def test_format_7_gives_back_format_6s_float32_values_bit_for_bit(tmp_path):
+    """Large first samples, negative values, -0.0 and fields off the grid (NaN, inf) included."""
+    tr = random_trace(np.random.default_rng(12), n=300, nb=3)
+    tr.ee_true[:, :3] += np.array([900.0, -900.0, 3.0])  # a first sample of ~1e9 steps, differences small
+    tr.u_cmd[::7, 2] = -1e-8  # rounds to -0.0 on the grid
+    tr.u_cmd[::11, 4] = 1e-8  # +0.0
+    tr.base_vel_true[5:9] = -0.0
+    tr.region_r_plus[3] = np.inf  # no region there: the field stays float32
+    tr.nozzle_speed_plan[:] = np.nan  # not recorded: the same
+    want = tr.to_arrays()
+    assert (np.signbit(want["u_cmd"][::7, 2]) & (want["u_cmd"][::7, 2] == 0)).all()
+    v6 = {**want, "format": np.asarray("armstone.sim.trace/6")}
+    save_npz_lzma(tmp_path / "v6.npz", v6)
+    back6 = SimTrace.load(tmp_path / "v6.npz")
+    path = tr.save(tmp_path / "v7.npz")
+    with np.load(path) as data:
+        assert "ee_true" + DELTA_SUFFIX in data.files and "u_cmd" + DELTA_SUFFIX in data.files
+        assert data["region_r_plus"].dtype == np.float32 and data["nozzle_speed_plan"].dtype == np.float32
+        assert "region_r_plus" + DELTA_SUFFIX not in data.files and len(data["u_cmd" + NEGATIVE_ZERO_SUFFIX]) > 0
+        assert data["ee_true" + DELTA_SUFFIX][0, 0] == round(float(want["ee_true"][0, 0]) / GRID)  # the first sample
+    back = SimTrace.load(path)
+    assert str(back.meta) == str(back6.meta)
+    for name in FLOAT32:
+        np.testing.assert_array_equal(_bits(getattr(back, name)), _bits(want[name]), err_msg=name)
+        np.testing.assert_array_equal(_bits(getattr(back, name)), _bits(getattr(back6, name)), err_msg=name)
+    for name in ("t_s", "s_m", "extruding", "mpc_update", "iterations"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(back6, name))
+        assert getattr(back, name).dtype == getattr(back6, name).dtype
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_random_grid_values_round_trip_exactly(tmp_path, seed):
+    rng = np.random.default_rng(seed)
+    tr = random_trace(rng, n=int(rng.integers(1, 400)), nb=1)
+    for name in GRIDDED:  # random walks of whole steps, of both signs, through zero, some at -0.0
+        a = getattr(tr, name)
+        steps = np.cumsum(rng.integers(-3000, 3000, size=a.shape), axis=0) + rng.integers(-2**24, 2**24, size=a.shape[1:])
+        v = steps * GRID
+        v[rng.random(a.shape) < 0.05] = -0.0
+        setattr(tr, name, v)
+    back = SimTrace.load(tr.save(tmp_path / "t.npz"))
+    for name in GRIDDED:
+        np.testing.assert_array_equal(_bits(getattr(back, name)), _bits(stored_values(name, getattr(tr, name))))
