@@ -75,7 +75,8 @@ class DepositedBead(LayerFile):
 
     def save(self, path: str | Path) -> Path:
         """Write ``bead.npz`` with LZMA members, the positions column by column
-        (:func:`armstone.io.artifact_files.save_npz_lzma`; a bowtie layer's 3.55 MB deflated become 2.11 MB)."""
+        (:func:`armstone.io.artifact_files.save_npz_lzma`; a bowtie layer's 3.55 MB deflated become 2.11 MB,
+        for 3.5 s of CPU; deflated at level 1 column by column 3.31 MB in 0.13 s, benchmarks/bench_trace_io.py)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
