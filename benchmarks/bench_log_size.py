@@ -1,6 +1,8 @@
 """Size of a simulate artifact per layer and per simulated second, and what it makes for the bowtie
 (issue 16's target: one bowtie simulate artifact under 250 MB; 766 MB at simulate version 6, 355 MB
-at version 10: bowtie layer 0 was trace 24.0, log 28.1, commands 16.1, bead 3.5, timings 1.4 MB).
+at version 10: bowtie layer 0 was trace 24.0, log 28.1, commands 16.1, bead 3.5, timings 1.4 MB; at
+version 13 it is 48.2 MB: trace 13.0, log 16.8, commands 16.1, bead 2.1, timings 0.20 MB, and the bowtie
+241.2 MB scaled from it, 244.8 MB on its five layers; writing times: benchmarks/bench_trace_io.py).
 
     .venv/bin/python benchmarks/bench_log_size.py [ARTIFACT_DIR] [--simulated-s 8655]
 

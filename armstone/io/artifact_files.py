@@ -120,8 +120,9 @@ def save_npz_deflate(file: Any, arrays: Mapping[str, Any], level: int = 1) -> No
 
     As :func:`save_npz_lzma` (a plain ``.npz``, Fortran order for 2-D or larger, the same bytes for
     the same arrays) with zip's ordinary deflate. Level 1 (chosen here, measured on a bowtie layer's
-    trace as :mod:`armstone.io.grid_delta` steps, ``benchmarks/bench_trace_io.py``): 13.0 MB in 0.44 s
-    of CPU; level 6 (``numpy.savez_compressed``'s) 12.1 MB in 3.1-3.8 s, level 9 11.5 MB in 16 s.
+    trace as :mod:`armstone.io.grid_delta` steps, the compression alone): 13.0 MB in 0.44 s of CPU;
+    level 2 12.9 MB in 0.50 s, level 3 12.6 MB in 1.1 s, level 6 (``numpy.savez_compressed``'s) 12.1 MB
+    in 3.1-3.8 s, level 9 11.5 MB in 16 s (``benchmarks/bench_trace_io.py`` times the whole writer).
     """
     import zipfile
 

@@ -4,8 +4,9 @@ A table of float32 values that are all whole multiples ``k * step`` of a power-o
 (the simulate trace's poses and commands, :data:`armstone.sim.trace.GRID`) is stored as the
 differences ``k[i] - k[i - 1]`` along its first axis (time), ``k[-1] = 0``, so the first row holds
 ``k[0]`` itself, as int32, and deflated column by column. Smooth samples differ by a few steps:
-a bowtie layer's trace deflated at level 1 is 13.0 MB in 0.44 s of CPU, against 16.8 MB for the
-float32 values deflated alike (``benchmarks/bench_trace_io.py``). Decoding is a cumulative sum:
+a bowtie layer's trace deflated at level 1 is 13.0 MB, compressed in 0.44 s of CPU (0.6-0.8 s with the
+rounding and this coding, ``benchmarks/bench_trace_io.py``), against 16.8 MB for the float32 values
+deflated alike in 3.5 s, and 11.0 MB for them as LZMA in 15-19 s. Decoding is a cumulative sum:
 ``k * step`` is exact in float64 and, being a float32 value the encoder verified, in float32.
 The sign of zero is the one thing the steps lose (rounding a tiny negative value to the grid gives
 ``-0.0``): the flat indices (C order) of the ``-0.0`` values are kept beside, so decoding gives back

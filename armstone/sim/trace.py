@@ -29,10 +29,10 @@ from armstone.io.grid_delta import from_grid_delta, grid_delta
 
 FORMAT = "armstone.sim.trace/7"
 #: Formats still read: /6 stored every :data:`GRIDDED` field as its float32 values, in LZMA members
-#: (:func:`armstone.io.artifact_files.save_npz_lzma`; the same values, 11.0 MB a bowtie layer, but 19 s
-#: of CPU to write against 0.44 s); /5 had its float32 fields off the :data:`GRID` (read alike), in deflated members; /4 had no
-#: ``nozzle_speed_plan`` (read as NaN); /3 stored every float as float64; /2 also held the wall-clock fields
-#: itself; /1 also had one symmetric ``region_r`` (read as both bounds).
+#: (:func:`armstone.io.artifact_files.save_npz_lzma`; the same values, 11.0 MB a bowtie layer, but 15-18 s
+#: of CPU to write against 0.6-0.8 s); /5 had its float32 fields off the :data:`GRID` (read alike), in
+#: deflated members; /4 had no ``nozzle_speed_plan`` (read as NaN); /3 stored every float as float64; /2
+#: also held the wall-clock fields itself; /1 also had one symmetric ``region_r`` (read as both bounds).
 _FORMAT_V6 = "armstone.sim.trace/6"
 _FORMAT_V5 = "armstone.sim.trace/5"
 _FORMAT_V4 = "armstone.sim.trace/4"
@@ -307,8 +307,8 @@ class SimTrace(LayerFile):
         """Write ``trace.npz`` (:meth:`file_arrays`: the :data:`FLOAT32` fields in float32, those on
         the grid as int32 step differences; deflated at level 1, tables column by column,
         :func:`armstone.io.artifact_files.save_npz_deflate`: a bowtie layer's trace is 13.0 MB written
-        in about 0.5 s of CPU; 11.0 MB in 19 s at format /6, LZMA; 24.0 MB at /5, deflated and off the
-        grid), and the wall-clock fields to ``timings_path`` (left out when it is None; deflated the
+        in 0.6-0.8 s of CPU and read in 0.3 s; 11.0 MB in 15-18 s and 0.9-1.1 s at format /6, LZMA;
+        24.0 MB at /5, deflated and off the grid), and the wall-clock fields to ``timings_path`` (left out when it is None; deflated the
         same way: 0.20 MB a bowtie layer, the solve times NaN between solves; 1.39 MB uncompressed
         as before format /6, 0.13 MB as LZMA for 0.8 s of CPU against 0.01 s)."""
         path = Path(path)

@@ -41,7 +41,8 @@ def test_what_it_cannot_give_back_is_refused():
         b[3] = bad
         assert grid_delta(b, STEP) is None
     assert grid_delta(np.array([2.0 ** 31 * STEP], dtype=np.float32), STEP) is None  # a step beyond int32
-    assert grid_delta(np.array([-1.5, 1.5], dtype=np.float32) * np.float32(2.0 ** 30 * STEP), STEP) is None  # a difference
+    big = np.array([-1.5, 1.5], dtype=np.float32) * np.float32(2.0 ** 30 * STEP)
+    assert grid_delta(big, STEP) is None  # each step within int32, their difference not
     assert grid_delta(a.astype(np.float64), STEP) is None  # float32 only
     assert grid_delta(np.float32(1.0), STEP) is None  # no time axis
 

@@ -1,4 +1,5 @@
-"""save_npz_lzma and save_npz_deflate: a plain .npz numpy reads back, tables column by column, the same bytes each time."""
+"""save_npz_lzma and save_npz_deflate: a plain .npz numpy reads back, tables column by column, the same
+bytes each time."""
 
 from __future__ import annotations
 

@@ -270,7 +270,8 @@ def test_random_grid_values_round_trip_exactly(tmp_path, seed):
     tr = random_trace(rng, n=int(rng.integers(1, 400)), nb=1)
     for name in GRIDDED:  # random walks of whole steps, of both signs, through zero, some at -0.0
         a = getattr(tr, name)
-        steps = np.cumsum(rng.integers(-3000, 3000, size=a.shape), axis=0) + rng.integers(-2**24, 2**24, size=a.shape[1:])
+        first = rng.integers(-2**24, 2**24, size=a.shape[1:])  # up to 16 in value, float32's exact range
+        steps = np.cumsum(rng.integers(-3000, 3000, size=a.shape), axis=0) + first
         v = steps * GRID
         v[rng.random(a.shape) < 0.05] = -0.0
         setattr(tr, name, v)
