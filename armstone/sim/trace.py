@@ -308,9 +308,10 @@ class SimTrace(LayerFile):
         the grid as int32 step differences; deflated at level 1, tables column by column,
         :func:`armstone.io.artifact_files.save_npz_deflate`: a bowtie layer's trace is 13.0 MB written
         in 0.6-0.8 s of CPU and read in 0.3 s; 11.0 MB in 15-18 s and 0.9-1.1 s at format /6, LZMA;
-        24.0 MB at /5, deflated and off the grid), and the wall-clock fields to ``timings_path`` (left out when it is None; deflated the
-        same way: 0.20 MB a bowtie layer, the solve times NaN between solves; 1.39 MB uncompressed
-        as before format /6, 0.13 MB as LZMA for 0.8 s of CPU against 0.01 s)."""
+        24.0 MB at /5, deflated and off the grid), and the wall-clock fields to ``timings_path``
+        (left out when it is None; deflated the same way: 0.20 MB a bowtie layer, the solve times NaN
+        between solves; 1.39 MB uncompressed before format /6, 0.13 MB as LZMA for 0.5-0.8 s of CPU
+        against 0.01 s)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as f:
