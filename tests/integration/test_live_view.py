@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import struct
+import time
 from pathlib import Path
 
 import numpy as np
@@ -165,8 +166,14 @@ def test_the_simulate_stage_serves_its_layer_live_while_it_runs(tmp_path, live_w
                 if msg["op"] == "advertise" and not subscribed:
                     tf = [c for c in msg["channels"] if c["topic"] == "/tf"]
                     if tf:
-                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": tf[0]["id"]}]}))
+                        subscribe = json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": tf[0]["id"]}]})
+                        ws.send(subscribe)
                         subscribed = True
+                elif msg["op"] == "status" and "unknown channel" in msg.get("message", "").lower() and subscribed:
+                    # the SDK's server can answer a subscription sent straight after its advertise
+                    # before it has the channel in its own books (seen under CI's load): ask again
+                    time.sleep(0.05)
+                    ws.send(subscribe)
             elif frame[0] == 1:
                 got.append(struct.unpack_from("<IQ", frame, 1)[1])
 
