@@ -161,13 +161,13 @@ class Plant:
 
     def _read(self, v_true: tuple, v_odom: tuple, limit_hit: bool) -> PlantState:
         q = self.robot.joint_positions()
-        ee = self.robot.nozzle_pose()
+        ee = self.robot.nozzle_pose_list()
         if self.sag.enabled:
             x, y, th = self._pose
             c, s = math.cos(th), math.sin(th)
             mx, my = self._arm_xy
-            ee = self.sag.apply((x + c * mx - s * my, y + s * mx + c * my), ee)
-        return PlantState(np.array(self._pose), np.array(v_true), np.array(v_odom), q, ee, limit_hit)
+            ee = self.sag.apply_floats(x + c * mx - s * my, y + s * mx + c * my, ee)
+        return PlantState(np.array(self._pose), np.array(v_true), np.array(v_odom), q, np.array(ee), limit_hit)
 
     def close(self) -> None:
         self.robot.close()

@@ -159,10 +159,35 @@ class ArmSag:
         """The sagged nozzle pose ``(x, y, z, qw, qx, qy, qz)`` (7,) of a true one: dropped and tilted."""
         import numpy as np
 
-        from armstone.robot.rotations import quat_wxyz_multiply
-        out = np.array(nozzle_pose, dtype=np.float64)
+        if not self.enabled:
+            return np.array(nozzle_pose, dtype=np.float64)
+        return np.array(self.apply_floats(float(world2arm_xy[0]), float(world2arm_xy[1]),
+                                          [float(v) for v in nozzle_pose]))
+
+    def apply_floats(self, arm_x: float, arm_y: float, pose: list[float]) -> list[float]:
+        """:meth:`apply` on plain floats (the plant's per-tick path), the same arithmetic in the same
+        order: ``pose`` (7 floats) sagged, a new list; the arm base at ``(arm_x, arm_y)``."""
+        out = list(pose)
         if not self.enabled:
             return out
+        dx, dy = out[0] - arm_x, out[1] - arm_y
+        rho = math.hypot(dx, dy)
+        frac = min(max((rho - self.near_m) / (self.far_m - self.near_m), 0.0), 1.0)
+        out[2] += -self.max_drop_m * frac if self.max_drop_m != 0.0 else 0.0
+        if self.max_tilt_rad == 0.0 or rho < 1e-9:
+            return out
+        angle = self.max_tilt_rad * frac
+        if angle != 0.0:
+            # turn = (cos h, sin h * axis), axis = (-dy / rho, dx / rho, 0); then turn * q (Hamilton).
+            h = 0.5 * angle
+            sh = math.sin(h)
+            aw, ax, ay, az = math.cos(h), sh * (-dy / rho), sh * (dx / rho), sh * 0.0
+            bw, bx, by, bz = out[3], out[4], out[5], out[6]
+            out[3] = aw * bw - ax * bx - ay * by - az * bz
+            out[4] = aw * bx + ax * bw + ay * bz - az * by
+            out[5] = aw * by - ax * bz + ay * bw + az * bx
+            out[6] = aw * bz + ax * by - ay * bx + az * bw
+        return out
         out[2] += self.drop_m(world2arm_xy, out[:2])
         axis, angle = self.tilt(world2arm_xy, out[:2])
         if angle != 0.0:

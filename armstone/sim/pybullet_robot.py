@@ -165,9 +165,13 @@ class PybulletRobot:
 
     def nozzle_pose(self) -> np.ndarray:
         """``world2nozzle`` as ``(x, y, z, qw, qx, qy, qz)``. Shape (7,)."""
+        return np.array(self.nozzle_pose_list())
+
+    def nozzle_pose_list(self) -> list[float]:
+        """:meth:`nozzle_pose` as a list of 7 floats (the plant's per-tick path)."""
         st = self._link_state()
         p, q = st[4], st[5]
-        return np.array((p[0], p[1], p[2], q[3], q[0], q[1], q[2]))
+        return [p[0], p[1], p[2], q[3], q[0], q[1], q[2]]
 
     def link_pose(self, link_id: int) -> np.ndarray:
         """URDF frame of any link (``-1``: the root) as ``(x, y, z, qw, qx, qy, qz)``."""

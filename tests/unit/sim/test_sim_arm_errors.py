@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -99,3 +101,30 @@ def test_block_evaluation_equals_the_step_by_step_recursion():
         e = e + dt * v
         want.append(e)
     np.testing.assert_allclose(got, np.array(want), rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sag_on_floats_is_the_vectorised_formula_bit_for_bit(seed):
+    # The plant's per-tick path (apply_floats) against the drop, tilt axis and Hamilton product
+    # written with numpy: the same doubles, so the simulated traces do not move.
+    from armstone.robot.rotations import quat_wxyz_multiply
+
+    rng = np.random.default_rng(seed)
+    for sag in (ArmSag(True, 0.004, 0.2, 0.75, max_tilt_rad=0.005), ArmSag(True, 0.0, 0.2, 0.75, 0.005),
+                ArmSag(True, 0.004, 0.2, 0.75, 0.0)):
+        for _ in range(50):
+            arm = rng.normal(size=2)
+            q = rng.normal(size=4)
+            pose = np.concatenate([arm + rng.uniform(-1.0, 1.0, 2), [rng.normal()], q / np.linalg.norm(q)])
+            expect = pose.copy()
+            dx, dy = float(pose[0] - arm[0]), float(pose[1] - arm[1])
+            rho = math.hypot(dx, dy)
+            frac = min(max((rho - sag.near_m) / (sag.far_m - sag.near_m), 0.0), 1.0)
+            expect[2] += -sag.max_drop_m * frac if sag.max_drop_m else 0.0
+            angle = sag.max_tilt_rad * frac
+            if angle:
+                turn = np.concatenate([[math.cos(0.5 * angle)], math.sin(0.5 * angle) * np.array([-dy / rho, dx / rho, 0.0])])
+                expect[3:] = quat_wxyz_multiply(turn, pose[3:])
+            got = sag.apply_floats(float(arm[0]), float(arm[1]), pose.tolist())
+            assert np.array_equal(np.array(got), expect)
+            assert np.array_equal(sag.apply(arm, pose), expect)
