@@ -13,6 +13,7 @@ and nothing of what the plant will do to it unannounced (a stick-slip of the bas
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -40,11 +41,19 @@ class PlannedNozzleSpeed:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
         self.dt_s = float(dt_s)
         # the times each speed differences: t + a - dt/2 and t + a + dt/2
-        self._offsets = np.concatenate([self.ahead_s - 0.5 * dt_s, self.ahead_s + 0.5 * dt_s])
+        self._offsets = np.concatenate([self.ahead_s - 0.5 * dt_s, self.ahead_s + 0.5 * dt_s]).tolist()
+        self._m = len(self.ahead_s)
 
     def __call__(self, policy, t_s: float) -> np.ndarray:
         plan = getattr(policy, "inner", policy)  # a DelayCompensatedPolicy's solved plan
-        X = np.array([plan.nominal_state(float(t_s) + o) for o in self._offsets])
-        p = self.kin.world2nozzle(X[:, :3], X[:, 3:])[:, :2, 3]
-        m = len(self.ahead_s)
-        return np.linalg.norm(p[m:] - p[:m], axis=1) / self.dt_s
+        t = float(t_s)
+        state = getattr(plan, "nominal_state_list", plan.nominal_state)
+        X = np.array([state(t + o) for o in self._offsets])
+        p = self.kin.world2nozzle(X[:, :3], X[:, 3:])[:, :2, 3].tolist()
+        m, dt = self._m, self.dt_s
+        # |p_plus - p_minus| / dt: numpy's norm over two entries, sqrt(dx^2 + dy^2), on floats
+        out = []
+        for a, b in zip(p[:m], p[m:]):
+            dx, dy = b[0] - a[0], b[1] - a[1]
+            out.append(math.sqrt(dx * dx + dy * dy) / dt)
+        return np.array(out)

@@ -109,6 +109,7 @@ class Policy:
         self._t = self.t_nodes_s.tolist()
         self._n = self.u_ff.shape[0]
         self._kernel = None  # armstone.control.kernels.policy_evaluate with ``compiled``
+        self._rows: tuple[list, list] | None = None  # x_nom and u_ff as lists, made on first use
         if compiled:
             from armstone.control.kernels import policy_evaluate
 
@@ -129,9 +130,15 @@ class Policy:
 
     def nominal_state(self, t_s: float) -> np.ndarray:
         """``x_nom(t)``, shape (nx,) (held at the horizon's ends)."""
+        return np.array(self.nominal_state_list(t_s))
+
+    def nominal_state_list(self, t_s: float) -> list[float]:
+        """:meth:`nominal_state` as a list of floats, the same arithmetic (the 100 Hz loop's path)."""
         k, tau = self._interval(float(t_s))
-        xk, uk = self.x_nom[k], self.u_ff[k]
-        out = xk + uk * tau
+        if self._rows is None:
+            self._rows = (self.x_nom.tolist(), self.u_ff.tolist())
+        xk, uk = self._rows[0][k], self._rows[1][k]
+        out = [x + u * tau for x, u in zip(xk, uk)]
         a = 0.5 * uk[2] * tau
         s = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else math.sin(a) / a
         phi = xk[2] + a
