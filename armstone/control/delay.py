@@ -52,8 +52,7 @@ class DelayPredictor:
         self.latency = latency
         self.nu = 3 + int(n_joints)
         self.base_rate_hz = base_rate_hz
-        self._buf = np.zeros((2 * HISTORY_TICKS, self.nu))
-        self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]
+        self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]  # ring of the sent commands, tick % HISTORY_TICKS
         self.t0 = 0.0
         self.sent = 0  # commands recorded: ticks 0 .. sent - 1
         self.compute_ticks = latency.compute
@@ -82,7 +81,6 @@ class DelayPredictor:
         self.t0 = float(t0_s)
         self._held.clear()
         self.sent = 0
-        self._buf[:] = 0.0
         self.compute_ticks = self.latency.compute
         self.active = None
 
@@ -104,8 +102,6 @@ class DelayPredictor:
 
     def _store(self, k: int, u: np.ndarray) -> None:
         i = k % HISTORY_TICKS
-        self._buf[i] = u
-        self._buf[i + HISTORY_TICKS] = u  # doubled: any window of the last HISTORY_TICKS is one slice
         self._rows[i] = u.tolist()
         self.sent = k + 1
 
@@ -151,9 +147,13 @@ class DelayPredictor:
         base's tick-by-tick motion is integrated once, up to the last target."""
         lat = self.latency
         dt = lat.dt_s
+        x0 = np.asarray(x_meas, dtype=np.float64).tolist()
+        rows = self._rows
         out = []
+        # On plain floats, the arithmetic of the array version in its order: the arm's sum over the
+        # sent commands row by row (numpy's sum along axis 0), then dt times it added to the joints.
         for k_target in k_targets:
-            x = np.array(x_meas, dtype=np.float64)
+            q = x0[3:]
             # The arm: each joint integrates the speed its interface holds, one tick at a time.
             j0 = max(k_now - lat.arm_measurement, 0)
             first = j0 - lat.arm_actuation
@@ -164,13 +164,15 @@ class DelayPredictor:
                 if hi > lo:
                     if self.sent - lo > HISTORY_TICKS:
                         raise ValueError(f"tick {lo} is older than the history ({HISTORY_TICKS} ticks)")
-                    s = lo % HISTORY_TICKS
-                    x[3:] += dt * self._buf[s:s + hi - lo, 3:].sum(axis=0)
+                    acc = rows[lo % HISTORY_TICKS][3:]
+                    for i in range(lo + 1, hi):
+                        acc = [a + b for a, b in zip(acc, rows[i % HISTORY_TICKS][3:])]
+                    q = [v + dt * a for v, a in zip(q, acc)]
                 for i in range(max(hi, lo), last):
-                    x[3:] += dt * np.asarray(self._command(i, plan)[3:])
-            out.append(x)
+                    q = [v + dt * c for v, c in zip(q, self._command(i, plan)[3:])]
+            out.append(x0[:3] + q)
         # The base: the exact SE(2) motion of the twist its controller holds during each tick.
-        bx, by, th = float(out[0][0]), float(out[0][1]), float(out[0][2])
+        bx, by, th = out[0][0], out[0][1], out[0][2]
         j = max(k_now - lat.base_measurement, 0)
         for x, k_target in sorted(zip(out, k_targets), key=lambda pair: pair[1]):
             while j < k_target:
@@ -178,7 +180,7 @@ class DelayPredictor:
                 bx, by, th = _integrate_twist(bx, by, th, u[0], u[1], u[2], dt)
                 j += 1
             x[0], x[1], x[2] = bx, by, th
-        return out
+        return [np.array(x) for x in out]
 
 
 def _integrate_twist(x: float, y: float, th: float, vx: float, vy: float, w: float, dt: float):
