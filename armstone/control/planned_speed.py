@@ -47,8 +47,11 @@ class PlannedNozzleSpeed:
     def __call__(self, policy, t_s: float) -> np.ndarray:
         plan = getattr(policy, "inner", policy)  # a DelayCompensatedPolicy's solved plan
         t = float(t_s)
-        state = getattr(plan, "nominal_state_list", plan.nominal_state)
-        X = np.array([state(t + o) for o in self._offsets])
+        many = getattr(plan, "nominal_states_list", None)
+        if many is not None:
+            X = np.array(many([t + o for o in self._offsets]))
+        else:
+            X = np.array([plan.nominal_state(t + o) for o in self._offsets])
         p = self.kin.world2nozzle(X[:, :3], X[:, 3:])[:, :2, 3].tolist()
         m, dt = self._m, self.dt_s
         # |p_plus - p_minus| / dt: numpy's norm over two entries, sqrt(dx^2 + dy^2), on floats

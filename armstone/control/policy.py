@@ -134,18 +134,30 @@ class Policy:
 
     def nominal_state_list(self, t_s: float) -> list[float]:
         """:meth:`nominal_state` as a list of floats, the same arithmetic (the 100 Hz loop's path)."""
-        k, tau = self._interval(float(t_s))
+        return self.nominal_states_list((float(t_s),))[0]
+
+    def nominal_states_list(self, times_s) -> list[list[float]]:
+        """:meth:`nominal_state_list` at each of ``times_s`` (floats), in one call."""
         if self._rows is None:
             self._rows = (self.x_nom.tolist(), self.u_ff.tolist())
-        xk, uk = self._rows[0][k], self._rows[1][k]
-        out = [x + u * tau for x, u in zip(xk, uk)]
-        a = 0.5 * uk[2] * tau
-        s = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else math.sin(a) / a
-        phi = xk[2] + a
-        c, si = math.cos(phi), math.sin(phi)
-        out[0] = xk[0] + tau * s * (c * uk[0] - si * uk[1])
-        out[1] = xk[1] + tau * s * (si * uk[0] + c * uk[1])
-        return out
+        X, U = self._rows
+        t_nodes, last = self._t, self._n - 1
+        sin, cos = math.sin, math.cos
+        states = []
+        for t in times_s:
+            # _interval, inline
+            k = min(max(bisect_right(t_nodes, t) - 1, 0), last)
+            tau = min(max(t - t_nodes[k], 0.0), t_nodes[k + 1] - t_nodes[k])
+            xk, uk = X[k], U[k]
+            out = [x + u * tau for x, u in zip(xk, uk)]
+            a = 0.5 * uk[2] * tau
+            s = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else sin(a) / a
+            phi = xk[2] + a
+            c, si = cos(phi), sin(phi)
+            out[0] = xk[0] + tau * s * (c * uk[0] - si * uk[1])
+            out[1] = xk[1] + tau * s * (si * uk[0] + c * uk[1])
+            states.append(out)
+        return states
 
     def feedforward(self, t_s: float) -> np.ndarray:
         """``u_k`` of the interval holding ``t_s``, shape (nx,) (not clipped)."""
