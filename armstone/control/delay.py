@@ -174,22 +174,24 @@ class DelayPredictor:
         # The base: the exact SE(2) motion of the twist its controller holds during each tick.
         bx, by, th = out[0][0], out[0][1], out[0][2]
         j = max(k_now - lat.base_measurement, 0)
+        held_known, n_act, sent = self._held, lat.base_actuation, self.sent
+        sin, cos = math.sin, math.cos
         for x, k_target in sorted(zip(out, k_targets), key=lambda pair: pair[1]):
             while j < k_target:
-                u = self._command(self.held_since(j) - lat.base_actuation, plan)
-                bx, by, th = _integrate_twist(bx, by, th, u[0], u[1], u[2], dt)
+                # held_since and _command inline on their common cases: a tick seen before, a command sent
+                held = held_known.get(j) if j > 0 and self.base_rate_hz is not None else j
+                i = (held if held is not None else self.held_since(j)) - n_act
+                u = rows[i % HISTORY_TICKS] if 0 <= i < sent and sent - i <= HISTORY_TICKS else self._command(i, plan)
+                # armstone.control.dynamics.integrate for the base of one state, on floats
+                vx, vy, w = u[0], u[1], u[2]
+                a = 0.5 * w * dt
+                sa = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else sin(a) / a
+                c, si = cos(th + a), sin(th + a)
+                kk = dt * sa
+                bx, by, th = bx + kk * (c * vx - si * vy), by + kk * (si * vx + c * vy), th + w * dt
                 j += 1
             x[0], x[1], x[2] = bx, by, th
         return [np.array(x) for x in out]
-
-
-def _integrate_twist(x: float, y: float, th: float, vx: float, vy: float, w: float, dt: float):
-    """:func:`armstone.control.dynamics.integrate` for the base of one state, on floats."""
-    a = 0.5 * w * dt
-    s = 1.0 - a * a / 6.0 if abs(a) < 1e-4 else math.sin(a) / a
-    c, si = math.cos(th + a), math.sin(th + a)
-    k = dt * s
-    return x + k * (c * vx - si * vy), y + k * (si * vx + c * vy), th + w * dt
 
 
 class DelayCompensatedPolicy:
