@@ -49,6 +49,7 @@ class ExternalTracking:
 
     def __init__(self, noise_std_m: float, noise_std_rad: float, rng: np.random.Generator) -> None:
         self.std = np.array([noise_std_m, noise_std_m, noise_std_rad])
+        self._noisy = bool(self.std.any())  # asked every tick
         self.rng = rng
         self._noise = np.zeros((0, 3))
         self._k = 0
@@ -57,7 +58,7 @@ class ExternalTracking:
         return np.asarray(true_xyyaw, dtype=np.float64).copy()
 
     def update(self, t_s: float, true_xyyaw: np.ndarray, odom_vel: np.ndarray, dt_s: float) -> np.ndarray:
-        if not self.std.any():
+        if not self._noisy:
             return np.asarray(true_xyyaw, dtype=np.float64).copy()
         if self._k >= len(self._noise):
             # Drawn a block at a time: the same stream as one draw per tick, at a fraction of the cost.
