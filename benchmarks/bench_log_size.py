@@ -25,14 +25,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _newest_simulate(store: Path) -> Path:
+def newest_simulate(store: Path, holding: str = "") -> Path:
+    """The newest simulate artifact's folder in ``store`` (one whose folder holds ``holding``, if given)."""
     found = []
     for manifest in (store / "artifacts").glob("*/manifest.json"):
         try:
             m = json.loads(manifest.read_text())
         except (OSError, ValueError):
             continue
-        if m.get("stage") == "simulate":
+        if m.get("stage") == "simulate" and (not holding or (manifest.parent / holding).exists()):
             found.append((manifest.stat().st_mtime, manifest.parent))
     if not found:
         raise SystemExit(f"no simulate artifact in {store}: run `armstone pipeline run smoke --until simulate`")
@@ -64,7 +65,7 @@ def main() -> None:
     ap.add_argument("--simulated-s", type=float, default=8655.0, help="simulated seconds to scale to (bowtie: 8655)")
     ap.add_argument("--layers", type=int, default=5, help="layers of the run scaled to (bowtie: 5)")
     args = ap.parse_args()
-    art = args.artifact or _newest_simulate(ROOT / ".armstone")
+    art = args.artifact or newest_simulate(ROOT / ".armstone")
     from armstone.sim.trace import SimTrace
 
     simulated = 0.0

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from armstone.sim.print_clearance import CLEARANCE_CAP_M, BeadCells, signed_clearance
+from armstone.sim.print_clearance import CLEARANCE_CAP_M, BeadCells, _distances_into, signed_clearance
 from armstone.task.layer import ORDER_STRIDE
 
 W = H = 0.006  # the bowtie's bead (tasks/bowtie: 6 mm by 6 mm)
@@ -57,17 +57,7 @@ def _within_cap(cells: BeadCells, p, r, now, cap: float) -> np.ndarray:
         lists = tree.query_ball_point(p[ball, :2], r=cells.radius_m + half + r[ball] + cap)
         lens = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
         idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if x])
-        b = np.repeat(ball, lens)
-        keep = cells.order[idx] < now[b]
-        idx, b = idx[keep], b[keep]
-        a, ab = cells.xy[idx], cells.xy_end[idx] - cells.xy[idx]
-        q = p[b, :2] - a
-        f = np.clip(np.sum(q * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
-        dxy = np.linalg.norm(q - f[:, None] * ab, axis=1) - cells.radius_m
-        dz = np.maximum(cells.z_bottom[idx] - p[b, 2], p[b, 2] - cells.z_top[idx])
-        inside = (dxy <= 0) & (dz <= 0)
-        d = np.where(inside, np.maximum(dxy, dz), np.hypot(np.maximum(dxy, 0), np.maximum(dz, 0))) - r[b]
-        np.minimum.at(out, b, d)
+        _distances_into(cells, idx, np.repeat(ball, lens), p, r, now, out)  # the same distance, every piece
     return np.minimum(out, cap)
 
 

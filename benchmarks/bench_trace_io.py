@@ -17,7 +17,6 @@ read back from /7 is checked against /6 bit for bit (every float32 field) and th
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import tempfile
 import time
@@ -25,22 +24,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from bench_log_size import newest_simulate  # beside this file: run as a script
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _newest_layer0(store: Path) -> Path:
-    found = []
-    for manifest in (store / "artifacts").glob("*/manifest.json"):
-        try:
-            m = json.loads(manifest.read_text())
-        except (OSError, ValueError):
-            continue
-        if m.get("stage") == "simulate" and (manifest.parent / "layer0" / "trace.npz").is_file():
-            found.append((manifest.stat().st_mtime, manifest.parent / "layer0"))
-    if not found:
-        raise SystemExit(f"no simulate artifact in {store}: run `armstone pipeline run smoke --until simulate`")
-    return max(found)[1]
 
 
 def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
@@ -68,7 +54,7 @@ def main() -> None:
     from armstone.io.artifact_files import open_npz, save_npz_deflate, save_npz_lzma
     from armstone.sim.trace import FLOAT32, SimTrace
 
-    src = args.layer_dir or _newest_layer0(ROOT / ".armstone")
+    src = args.layer_dir or newest_simulate(ROOT / ".armstone", "layer0/trace.npz") / "layer0"
     timings_src = src / SimTrace.TIMINGS_FILE
     tr = SimTrace.load(src / SimTrace.FILE, timings_src if timings_src.is_file() else None)
     print(f"{src}: {len(tr)} ticks ({tr.duration_s:.1f} simulated s), format read "
