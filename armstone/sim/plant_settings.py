@@ -188,10 +188,3 @@ class ArmSag:
             out[5] = aw * by - ax * bz + ay * bw + az * bx
             out[6] = aw * bz + ax * by - ay * bx + az * bw
         return out
-        out[2] += self.drop_m(world2arm_xy, out[:2])
-        axis, angle = self.tilt(world2arm_xy, out[:2])
-        if angle != 0.0:
-            h = 0.5 * angle
-            turn = np.concatenate([[math.cos(h)], math.sin(h) * axis])
-            out[3:] = quat_wxyz_multiply(turn, out[3:])
-        return out
