@@ -287,19 +287,22 @@ def layer_clearance(trace, model, volume: PrintedVolume, link_rate_hz: float,
                                  "print_clearance_nozzle_min_mm", "print_clearance_links_min_mm")}
     cells = bead_cells(volume)
     now = trace.layer * ORDER_STRIDE + trace.s_m
-    tip = signed_clearance(cells, trace.ee_true[:, :3], np.zeros(len(trace)), now, cap_m)
     kin = ArmKinematics.from_model(model)
     capsules = CapsuleSet.from_model(model, kin, n_samples=0)
     cap_idx, frac, rad = link_balls(capsules, exclude_frames=(kin.n,))
     idx = np.flatnonzero(rate_ticks(trace.t_s, link_rate_hz))
-    links = np.full(1, cap_m)
+    points, radii, moments = [trace.ee_true[:, :3]], [np.zeros(len(trace))], [now]
     if len(cap_idx) and len(idx):
         A, B = capsules.endpoints(kin.fk_links(trace.q[idx]))  # arm frame, (m, c, 3)
         centres = A[:, cap_idx] + frac[None, :, None] * (B[:, cap_idx] - A[:, cap_idx])
         w2a = _world2arm(trace.base_true[idx], model.base2arm)
         world = np.einsum("mij,mbj->mbi", w2a[:, :3, :3], centres) + w2a[:, None, :3, 3]
-        nb = len(cap_idx)
-        links = signed_clearance(cells, world.reshape(-1, 3), np.tile(rad, len(idx)), np.repeat(now[idx], nb), cap_m)
+        points.append(world.reshape(-1, 3))
+        radii.append(np.tile(rad, len(idx)))
+        moments.append(np.repeat(now[idx], len(cap_idx)))
+    # the tip and the link balls in one search: the layers' trees are built once
+    d = signed_clearance(cells, np.concatenate(points), np.concatenate(radii), np.concatenate(moments), cap_m)
+    tip, links = d[:len(trace)], (d[len(trace):] if len(d) > len(trace) else np.full(1, cap_m))
     both = min(float(tip.min()), float(links.min()))
     return {
         "print_clearance_min_mm": both * 1e3,
