@@ -45,3 +45,4 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
 fi
 # Compile the MPC's numba kernels into their cache now (a few seconds), not in the first simulation.
 .venv/bin/python -m armstone.control.kernels
+.venv/bin/python -m armstone.control.delay_kernels

@@ -48,11 +48,26 @@ class DelayPredictor:
     start state, as the loop's own buffers have it.
     """
 
-    def __init__(self, latency: LoopLatency, n_joints: int, base_rate_hz: float | None = None) -> None:
+    def __init__(self, latency: LoopLatency, n_joints: int, base_rate_hz: float | None = None,
+                 compiled: bool = False) -> None:
         self.latency = latency
         self.nu = 3 + int(n_joints)
         self.base_rate_hz = base_rate_hz
-        self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]  # ring of the sent commands, tick % HISTORY_TICKS
+        # The ring of the sent commands, tick % HISTORY_TICKS: lists of floats, or with ``compiled``
+        # one array the kernels of armstone.control.delay_kernels read and write (the Python paths
+        # read its rows as they would the lists, to the same doubles).
+        self.compiled = bool(compiled)
+        self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]
+        self._kernels = None
+        if self.compiled:
+            import armstone.control.delay_kernels as kernels
+
+            kernels.warm_up()  # compile or load now, not in the loop
+            self._kernels = kernels
+            self._rows = np.zeros((HISTORY_TICKS, self.nu))
+            self._lat = np.array([latency.arm_measurement, latency.base_measurement, latency.arm_actuation,
+                                  latency.base_actuation], dtype=np.int64)
+            self._rate = float(base_rate_hz) if base_rate_hz is not None else 0.0
         self.t0 = 0.0
         self.sent = 0  # commands recorded: ticks 0 .. sent - 1
         self.compute_ticks = latency.compute
@@ -102,7 +117,7 @@ class DelayPredictor:
 
     def _store(self, k: int, u: np.ndarray) -> None:
         i = k % HISTORY_TICKS
-        self._rows[i] = u.tolist()
+        self._rows[i] = u if self.compiled else u.tolist()
         self.sent = k + 1
 
     def _command(self, i: int, plan: Callable[[int], np.ndarray] | None) -> list[float]:
@@ -117,6 +132,30 @@ class DelayPredictor:
             return [0.0] * self.nu
         u = plan(i)
         return u if isinstance(u, list) else np.asarray(u, dtype=np.float64).tolist()
+
+    def _compiled_plan(self, policy: DelayCompensatedPolicy | None) -> tuple | None:
+        """The kernels' arguments of ``policy``'s plan (its solved arrays), or None when the
+        compiled path cannot take it (no kernels here, or a policy without the compiled evaluation)."""
+        if not self.compiled:
+            return None
+        if policy is None:
+            return ()
+        inner = policy.inner
+        return (inner.t_nodes_s, inner.x_nom, inner.u_ff, inner.K, inner.u_lower, inner.u_upper) \
+            if getattr(inner, "_kernel", None) is not None else None
+
+    def predict_from(self, k_now: int, x_meas: np.ndarray, k_target: int,
+                     policy: DelayCompensatedPolicy | None) -> np.ndarray:
+        """:meth:`predict` with ``policy``'s plan (none: zero), through the compiled kernel when
+        the predictor has it, bit for bit the same."""
+        args = self._compiled_plan(policy)
+        if args is None:
+            return self.predict(k_now, x_meas, k_target, policy.plan if policy is not None else None)
+        x = np.ascontiguousarray(x_meas, dtype=np.float64)
+        t_nodes, u_ff = (args[0], args[2]) if args else (np.zeros(2), np.zeros((1, self.nu)))
+        return self._kernels.predict_many(self._rows, self.sent, k_now, x, np.array([k_target], dtype=np.int64),
+                                          self._lat, self.latency.dt_s, self.t0, self._rate, bool(args), t_nodes,
+                                          u_ff)[0]
 
     # ------------------------------------------------------------------ prediction
     def predict(self, k_now: int, x_meas: np.ndarray, k_target: int,
@@ -210,6 +249,7 @@ class DelayCompensatedPolicy:
         self.predictor = predictor
         self.stats = inner.stats
         self._plans: dict[int, list[float]] = {}  # plan(i), asked for again on every tick it is ahead
+        self._compiled: tuple | bool | None = None  # the kernel's arguments (False: the Python path), on first use
 
     def plan(self, i: int) -> list[float]:
         """The command this policy will send at tick ``i``: its feed-forward where each part acts
@@ -227,6 +267,16 @@ class DelayCompensatedPolicy:
         """The command to send at ``t_s`` given the reading ``x_meas``; recorded as sent."""
         p, lat = self.predictor, self.predictor.latency
         k = p.tick(t_s)
+        if self._compiled is None:
+            self._compiled = p._compiled_plan(self) or False
+        if self._compiled and k >= p.sent and np.shape(x_meas) == (p.nu,):
+            x = np.ascontiguousarray(x_meas, dtype=np.float64)
+            u, sent = p._kernels.delayed_command(p._rows, p.sent, k, x, p._lat, lat.dt_s, p.t0, p._rate,
+                                                 *self._compiled)
+            if sent >= 0:  # else a predicted state is not finite: the reference path below says so
+                p.sent = sent
+                p.active = self
+                return u
         kb = k + lat.base_actuation
         if lat.arm_actuation == lat.base_actuation:
             u = self.inner.evaluate(p.time(kb), p.predict(k, x_meas, kb, self.plan))

@@ -30,9 +30,12 @@ class PlannedNozzleSpeed:
         How far ahead of ``t`` each speed is read, s (>= 0).
     dt_s : float
         The step of the central difference, s (the loop's tick).
+    compiled : bool
+        One compiled call a tick (:func:`armstone.control.delay_kernels.planned_speeds`, the same
+        doubles) when the kinematics are the MPC's compiled ones and the policy evaluates compiled.
     """
 
-    def __init__(self, kinematics, ahead_s: Sequence[float], dt_s: float) -> None:
+    def __init__(self, kinematics, ahead_s: Sequence[float], dt_s: float, compiled: bool = False) -> None:
         self.kin = kinematics
         self.ahead_s = np.asarray(ahead_s, dtype=np.float64)
         if self.ahead_s.ndim != 1 or not len(self.ahead_s) or np.any(self.ahead_s < 0):
@@ -43,10 +46,21 @@ class PlannedNozzleSpeed:
         # the times each speed differences: t + a - dt/2 and t + a + dt/2
         self._offsets = np.concatenate([self.ahead_s - 0.5 * dt_s, self.ahead_s + 0.5 * dt_s]).tolist()
         self._m = len(self.ahead_s)
+        self._kernel = None
+        self._kin_args = getattr(kinematics, "_args", None)  # armstone.control.kernels.CompiledKinematics's chain
+        if compiled and self._kin_args is not None:
+            import armstone.control.delay_kernels as kernels
+
+            kernels.warm_up()  # compile or load now, not in the loop
+            self._kernel = kernels.planned_speeds
+            self._offsets_arr = np.array(self._offsets)
 
     def __call__(self, policy, t_s: float) -> np.ndarray:
         plan = getattr(policy, "inner", policy)  # a DelayCompensatedPolicy's solved plan
         t = float(t_s)
+        if self._kernel is not None and getattr(plan, "_kernel", None) is not None:
+            return self._kernel(plan.t_nodes_s, plan.x_nom, plan.u_ff, t + self._offsets_arr, self._m, self.dt_s,
+                                *self._kin_args)
         many = getattr(plan, "nominal_states_list", None)
         if many is not None:
             X = np.array(many([t + o for o in self._offsets]))

@@ -77,7 +77,7 @@ class MPCController:
         active = p.active
         # The layer's first policy acts at once (the loop waits for it); later ones a compute delay on.
         k0 = k + (p.compute_ticks if active is not None else 0) + min(lat.arm_actuation, lat.base_actuation)
-        x0 = p.predict(k, x, k0, active.plan if active is not None else None)
+        x0 = p.predict_from(k, x, k0, active)
         inner = self.mpc.update(p.time(k0), x0, self.reference)
         if self.compute_from_solve_time:
             p.compute_ticks = ticks_of(inner.stats.solve_time_s, lat.dt_s)
@@ -133,7 +133,7 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
     if latency is not None and settings.delay_compensation == "predict":
         from armstone.control.delay import DelayPredictor
 
-        predictor = DelayPredictor(latency, model.n_joints, base_rate_hz)
+        predictor = DelayPredictor(latency, model.n_joints, base_rate_hz, compiled=settings.kernels == "numba")
     planned = None
     if planned_speed_ahead_s is not None:
         from armstone.control.planned_speed import PlannedNozzleSpeed
@@ -141,6 +141,7 @@ def mpc_controller_for_layer(model, settings, ref, region_frame: str = "world", 
         if latency is None:
             raise ValueError("planned_speed_ahead_s needs the loop's latency (its tick)")
         dt = latency.dt_s
-        planned = PlannedNozzleSpeed(mpc.kin, (planned_speed_ahead_s, planned_speed_ahead_s + dt), dt)
+        planned = PlannedNozzleSpeed(mpc.kin, (planned_speed_ahead_s, planned_speed_ahead_s + dt), dt,
+                                     compiled=settings.kernels == "numba")
     return MPCController(mpc, reference, predictor=predictor, compute_from_solve_time=compute_from_solve_time,
                          planned_speed=planned)
