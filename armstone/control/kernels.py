@@ -196,6 +196,19 @@ def lerp_series(t, inv_span, v, dv, tq):
 
 
 @njit(cache=True)
+def warm_start(prev_t, prev_u, t_nodes):
+    """``WholeBodyMPC._warm_start``: the previous plan's inputs at the middle of each new interval
+    (its last one held)."""
+    N = t_nodes.shape[0] - 1
+    out = np.empty((N, prev_u.shape[1]))
+    last = prev_u.shape[0] - 1
+    for i in range(N):
+        k = np.searchsorted(prev_t, 0.5 * (t_nodes[i] + t_nodes[i + 1]), side="right") - 1
+        out[i] = prev_u[min(max(k, 0), last)]
+    return out
+
+
+@njit(cache=True)
 def policy_evaluate(t_nodes, x_nom, u_ff, K, u_lower, u_upper, t, x):
     """:meth:`armstone.control.policy.Policy.evaluate` (its checks stay in Python): the clipped
     ``u_k + K_k (x - x_nom(t))`` of the interval holding ``t``."""
@@ -697,6 +710,7 @@ def warm_up() -> float:
                           np.zeros(3), np.eye(3), np.eye(3), np.zeros(3))
     solve_band(A, Bi, eye, eye, np.zeros((N, nx)), np.zeros((N, nx)))
     lerp_series(dts.cumsum(), np.ones(N), X[:N], np.ones((N, nx)), dts)
+    warm_start(dts.cumsum(), U, dts.cumsum())
     policy_evaluate(np.concatenate((np.zeros(1), dts.cumsum())), X, U, A, -np.ones(nx), np.ones(nx), 0.01, x0)
     T = np.broadcast_to(np.eye(4), (N + 1, 4, 4)).copy()
     Jz = np.zeros((N + 1, 6, nx))

@@ -56,6 +56,7 @@ class WholeBodyMPC:
         self.limits = limits
         self.settings = settings
         self._rollout, self._linearize = rollout, linearize
+        self._warm_kernel = None
         #: Seconds the compiled kernels took to compile or load from numba's cache (0 with numpy).
         self.jit_time_s = 0.0
         if settings.kernels == "numba":
@@ -67,6 +68,7 @@ class WholeBodyMPC:
             if isinstance(kinematics, WholeBodyKinematics):  # other kinematics (a test's) are used as given
                 kinematics = kernels.CompiledKinematics(kinematics)
             self._rollout, self._linearize = kernels.rollout, kernels.linearize
+            self._warm_kernel = kernels.warm_start
         self.kin = kinematics
         self.cost = WholeBodyCost(kinematics, limits, settings, print_heights)
         self.nx = 3 + limits.n_joints
@@ -132,7 +134,7 @@ class WholeBodyMPC:
             sub = GNSubproblem(A, B, B_inv, quad.Q, quad.q, quad.R, quad.r)
             step = self._solve(t, sub)
             X, U, ev, alpha = self._line_search(t, x0, X, U, ev, step, ref, s.line_search or self._cold)
-            if alpha * float(np.max(np.abs(step.du))) < s.step_tolerance:
+            if alpha * float(np.abs(step.du).max()) < s.step_tolerance:
                 break
         assert step is not None and ev is not None
         self._check(t, X, U, step, ev)
@@ -160,6 +162,8 @@ class WholeBodyMPC:
         if self._prev is None:
             return np.zeros((N, self.nx))
         prev = self._prev
+        if self._warm_kernel is not None:
+            return self._warm_kernel(prev.t_nodes_s, prev.u_ff, t_nodes)
         mid = 0.5 * (t_nodes[:-1] + t_nodes[1:])
         k = np.searchsorted(prev.t_nodes_s, mid, side="right") - 1
         return prev.u_ff[np.clip(k, 0, prev.u_ff.shape[0] - 1)].copy()

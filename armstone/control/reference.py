@@ -142,9 +142,11 @@ class MPCReference:
     _regions: _Series | None = field(init=False, repr=False, compare=False)
     _shared_clock: bool = field(init=False, repr=False, compare=False)
     _symmetric: bool = field(init=False, repr=False, compare=False)
+    _constant_rows: dict = field(init=False, repr=False, compare=False)  # m -> the constant orientation's rows
 
     def __post_init__(self) -> None:
         put = object.__setattr__
+        put(self, "_constant_rows", {})
         put(self, "_ee", _Series(self.t_ee_s, self.ee_xyz_m))
         put(self, "_quat", _Series(self.t_ee_s, self.ee_quat_wxyz))
         q = self.ee_quat_wxyz
@@ -267,12 +269,16 @@ class MPCReference:
                 base = self._base.lerp(tq, compiled=True)
             if self._regions is not None:
                 regions = self._regions.lerp(tq, compiled=True)
+            m = tq.shape[0]
+            rows = self._constant_rows.get(m)
+            if rows is None:  # read-only views, the same each update of a horizon's length
+                rows = self._constant_rows[m] = (np.broadcast_to(self.ee_quat_wxyz[0], (m, 4)),
+                                                 np.broadcast_to(self._R_const, (m, 3, 3)))
             return ReferenceSample(
-                t_s=tq, ee_xyz_m=self._ee.lerp(tq, compiled=True),
-                ee_quat_wxyz=np.broadcast_to(self.ee_quat_wxyz[0], (tq.shape[0], 4)), base_xyyaw=base,
+                t_s=tq, ee_xyz_m=self._ee.lerp(tq, compiled=True), ee_quat_wxyz=rows[0], base_xyyaw=base,
                 regions_r_minus=None if regions is None else regions[:, :3],
                 regions_r_plus=None if regions is None else regions[:, 3:], region_frame=self.region_frame,
-                ee_R=np.broadcast_to(self._R_const, (tq.shape[0], 3, 3)), regions_symmetric=self._symmetric)
+                ee_R=rows[1], regions_symmetric=self._symmetric)
         br = self._ee.bracket(tq)
         xyz = self._ee.lerp(tq, br)
         if self._R_const is not None:

@@ -144,9 +144,10 @@ def _solve(controller: ClosedLoopController, rec: _Record, k: int, t: float, x: 
     return policy
 
 
-def _tracking_lost(ee: np.ndarray, ref_xyz: np.ndarray, max_err2: float, max_ee_error_m: float) -> str | None:
-    d = ee[:3] - ref_xyz
-    err2 = float(d @ d)
+def _tracking_lost(ee: np.ndarray, ref_xyz: list[float], max_err2: float, max_ee_error_m: float) -> str | None:
+    x, y, z = ee[:3].tolist()
+    dx, dy, dz = x - ref_xyz[0], y - ref_xyz[1], z - ref_xyz[2]
+    err2 = dx * dx + dy * dy + dz * dz
     if err2 <= max_err2:
         return None
     if not math.isfinite(err2):
@@ -249,12 +250,14 @@ def run_layer(
     progress = _Progress(on_progress, progress_every_s)
     planned_speed = getattr(controller, "planned_nozzle_speed", None)
     times = t_grid.tolist()
+    ref_rows = ee_ref_xyz.tolist()
     isfinite = math.isfinite
     for k in range(n):
         t = times[k]
         rec.record_truth(k, state, est)
         x_read = sensing.read(k)
-        if not isfinite(float(x_read.sum())):
+        # Finite or not, on floats (a NaN or an infinity anywhere makes the sum one).
+        if not isfinite(sum(x_read.tolist())):
             raise diverged(k, f"NaN or infinity in the state estimate x = {np.round(x_read, 4).tolist()}", k + 1)
         policy = schedule.in_force(k, t, x_read)
         if planned_speed is not None:
@@ -264,9 +267,9 @@ def run_layer(
         except ArmstoneError as exc:
             raise diverged(k, f"the controller's policy failed: {exc}", k) from exc
         rec.u[k] = u
-        if not isfinite(float(u.sum())):
+        if not isfinite(sum(u.tolist())):
             raise diverged(k, f"NaN or infinity in the commanded input u = {np.round(u, 4).tolist()}", k + 1)
-        lost = _tracking_lost(state.ee, ee_ref_xyz[k], max_err2, max_ee_error_m)
+        lost = _tracking_lost(state.ee, ref_rows[k], max_err2, max_ee_error_m)
         if lost is not None:
             raise diverged(k, lost, k + 1)
         if monitor is not None:

@@ -170,3 +170,14 @@ def test_policy_evaluation_agrees_with_numpy(seed):
     for t in np.concatenate([rng.uniform(t_nodes[0] - 0.5, t_nodes[-1] + 0.5, 40), t_nodes]):
         x = X[min(int(rng.integers(0, 11)), 10)] + rng.normal(0, 0.02, 9)
         np.testing.assert_allclose(a.evaluate(t, x), b.evaluate(t, x), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_warm_start_kernel_is_the_numpy_one(seed):
+    rng = np.random.default_rng(seed)
+    prev_t = 3.0 + np.concatenate([[0.0], np.cumsum(rng.uniform(0.02, 0.3, 12))])
+    prev_u = rng.normal(size=(12, 9))
+    t_nodes = 3.0 + rng.uniform(-0.2, 0.5) + np.concatenate([[0.0], np.cumsum(rng.uniform(0.02, 0.3, 15))])
+    mid = 0.5 * (t_nodes[:-1] + t_nodes[1:])
+    k = np.clip(np.searchsorted(prev_t, mid, side="right") - 1, 0, 11)  # WholeBodyMPC._warm_start's numpy
+    np.testing.assert_array_equal(kernels.warm_start(prev_t, prev_u, t_nodes), prev_u[k])
