@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armstone.io.artifact_files import open_npz
+from armstone.io.artifact_files import open_npz, save_npz_deflate
 from armstone.sim.trace import _ARRAYS, TIMING_META, WALL_CLOCK, SimTrace
 
 FORMAT = "armstone.sim.trace-exact/1"
@@ -34,8 +34,10 @@ def save_result(directory: Path, trace: SimTrace, diverged: tuple[float, str] | 
     arrays.update(layer=np.asarray(trace.layer, dtype=np.int64), barrier_names=np.asarray(json.dumps(trace.barrier_names)),
                   meta=np.asarray(json.dumps(meta)), format=np.asarray(FORMAT),
                   diverged=np.asarray(json.dumps(None if diverged is None else [float(diverged[0]), str(diverged[1])])))
+    # Deflate level 1, not savez_compressed's 6: a bowtie layer's result is 47.8 MB in 1.8 s of CPU
+    # against 3.6 s (measured at stop 25), written in the stage's process while the workers simulate.
     with (directory / RESULT_FILE).open("wb") as f:
-        np.savez_compressed(f, **arrays)
+        save_npz_deflate(f, arrays, level=1)
     with (directory / TIMINGS_FILE).open("wb") as f:
         np.savez(f, **trace.timing_arrays())
 
