@@ -116,6 +116,12 @@ def evaluate_run(
         if idx in evals:
             raise ValueError(f"layer {idx} given twice")
         evals[idx] = evaluate_layer(ref, exe, params)
+    return finish_run(evals, registration_radius_m=registration_radius_m)
+
+
+def finish_run(evals: Mapping[int, LayerEvaluation], *, registration_radius_m: float) -> RunEvaluation:
+    """The run from its layers' evaluations (each made apart, :func:`evaluate_layer`): how each layer
+    sits on the one below, and the summary. As :func:`evaluate_run` after its layers."""
     evals = dict(sorted(evals.items()))
     registration: dict[int, LayerRegistration] = {}
     for idx, ev in evals.items():

@@ -331,6 +331,15 @@ class SimTrace(LayerFile):
         return cls.load(path, timings if timings.is_file() else None)
 
     @classmethod
+    def load_meta(cls, directory: str | Path, layer: int) -> dict[str, Any]:
+        """The ``meta`` of a layer's trace without its arrays (the wall-clock entries left out)."""
+        path = cls.layer_path(directory, layer)
+        if not path.is_file():
+            return super().load_layer(directory, layer).meta  # the error naming the artifact
+        with open_npz(path, cls.WHAT) as data:
+            return json.loads(str(data["meta"]))
+
+    @classmethod
     def load(cls, path: str | Path, timings_path: str | Path | None = None) -> SimTrace:
         """Read a file written by :meth:`save`, with the wall-clock fields from ``timings_path``
         (NaN without it). A ``trace/2`` file carries them itself; a ``trace/1`` file's symmetric

@@ -16,6 +16,8 @@ solve's time), so every other file is the same for the same simulation.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import Field
@@ -64,6 +66,10 @@ class EvaluateConfig(StageConfig):
     """Tunables of the evaluation; the defaults reproduce the paper's definitions."""
 
     layers: list[int] | None = Field(None, description="0-based layers to evaluate; default: every layer simulated")
+    parallel_from_layers: int = Field(
+        3, ge=1, description="evaluate the layers at once on the engine's workers when there are at least this many "
+        "(chosen here: starting a process pool costs about 3 s on a 2-core machine, more than two smoke layers take: "
+        "smoke's evaluate alone 5.3 s in parallel against 2.3 s one after the other; the same files either way)")
     icp: IcpConfig = Field(default_factory=IcpConfig, description="the ICP alignment and error (Table I's ICP column)")
     spacing: SpacingConfig = Field(default_factory=SpacingConfig,
                                    description="infill line spacing and bead overlap (Fig. 7)")
@@ -103,7 +109,7 @@ def _decimate(t_s, rate_hz: float):
     return np.union1d(keep, [len(t_s) - 1])
 
 
-def _regions_for(trace, layer: int, regions_art):
+def _regions_for(trace, layer: int, regions_dir: Path | None):
     """The region bounds ``(r_minus, r_plus)`` at the trace's times, and where they came from.
 
     A simulation run without regions (``quadratic`` mode) records ``inf``; the regions the
@@ -118,20 +124,59 @@ def _regions_for(trace, layer: int, regions_art):
         return lo, hi, "simulation"
     from armstone.plan.regions import FeasibleRegions
 
-    if regions_art is not None and FeasibleRegions.has_layer(regions_art.dir, layer):
-        reg = FeasibleRegions.load_layer(regions_art.checked_dir(), layer)
+    if regions_dir is not None and FeasibleRegions.has_layer(regions_dir, layer):
+        reg = FeasibleRegions.load_layer(regions_dir, layer)
         plan_lo, plan_hi = reg.bounds_at(trace.t_s)
         return (np.where(np.isfinite(lo), lo, plan_lo), np.where(np.isfinite(hi), hi, plan_hi), "regions input")
     return lo, hi, "none"
 
 
-def _planned_path(smooth_art, layer: int):
+def _planned_path(smooth_dir: Path | None, layer: int):
     """The relaxed base-path nodes ``(k, 2)`` of a layer from the ``smooth`` input, or None."""
     from armstone.plan.reference import BaseReference
 
-    if smooth_art is None or not BaseReference.has_layer(smooth_art.dir, layer):
+    if smooth_dir is None or not BaseReference.has_layer(smooth_dir, layer):
         return None
-    return BaseReference.load_layer(smooth_art.checked_dir(), layer).nodes[:, :2]
+    return BaseReference.load_layer(smooth_dir, layer).nodes[:, :2]
+
+
+@dataclass(frozen=True)
+class _LayerJob:
+    """One layer to evaluate, in a worker or here: the folders are the inputs' (checked here first)."""
+
+    layer: int
+    sim_dir: Path
+    ref: Any  # armstone.evaluate.ReferencePath
+    params: Any  # armstone.evaluate.EvaluationParams
+    regions_dir: Path | None
+    smooth_dir: Path | None
+    base_series_rate_hz: float
+
+
+def _evaluate_layer(job: _LayerJob):
+    """``(layer, evaluation, extra series, solve times, status)`` of one layer (its trace loaded here)."""
+    import numpy as np
+
+    from armstone.evaluate import ExecutedLayer
+    from armstone.evaluate.layer import evaluate_layer
+    from armstone.sim.trace import SimTrace
+
+    L = job.layer
+    tr = SimTrace.load_layer(job.sim_dir, L)
+    status = {k: tr.meta.get(k) for k in ("status", "message", "mode", "localisation")}
+    r_lo, r_hi, region_from = _regions_for(tr, L, job.regions_dir)
+    exe = ExecutedLayer(
+        t_s=tr.t_s, s_m=tr.s_m, ee_ref=tr.ee_ref, ee_true=tr.ee_true, extruding=tr.extruding,
+        base_true=tr.base_true, base_ref=tr.base_ref, base_est=tr.base_est, region_r_minus=r_lo,
+        region_r_plus=r_hi, solve_time_s=tr.solve_time_s, iterations=tr.iterations, mpc_update=tr.mpc_update,
+        base_path_xy=_planned_path(job.smooth_dir, L))
+    keep = _decimate(tr.t_s, job.base_series_rate_hz)
+    upd = np.flatnonzero(tr.mpc_update)
+    extra = {"base_t_s": tr.t_s[keep], "base_true": tr.base_true[keep], "base_ref": tr.base_ref[keep],
+             "region_r_minus": r_lo[keep], "region_r_plus": r_hi[keep], "solve_t_s": tr.t_s[upd],
+             "iterations": tr.iterations[upd]}
+    status["regions_from"] = region_from
+    return L, evaluate_layer(job.ref, exe, job.params), extra, tr.solve_time_s[upd], status
 
 
 def _params(cfg: EvaluateConfig, frame: str, bead_width_m: float):
@@ -164,9 +209,10 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
     import numpy as np
 
     from armstone.errors import InputError
-    from armstone.evaluate import ExecutedLayer, ReferencePath, evaluate_run
+    from armstone.evaluate import ReferencePath
     from armstone.evaluate.files import EvaluationDoc, LayerEvaluationFiles
     from armstone.evaluate.layer import WALL_CLOCK_METRICS
+    from armstone.evaluate.run import finish_run
     from armstone.sim.run_labels import RunLabels
     from armstone.sim.trace import SimTrace
     from armstone.task.print_task import PrintTask
@@ -182,46 +228,34 @@ def run(ctx: StageContext[EvaluateConfig]) -> dict[str, float]:
         raise InputError(f"layers {missing} were not simulated (the simulation has {simulated})", key="layers")
     if not wanted:
         raise InputError(f"{sim_art!r} holds no simulated layer")
+    beyond = [L for L in wanted if L >= task.n_layers]
+    if beyond:
+        raise InputError(f"the simulation ran layer {beyond[0]}; the task has {task.n_layers} layers")
 
-    def trace(L: int) -> SimTrace:
-        return SimTrace.load_layer(sim_dir, L)
-
-    first = trace(wanted[0])
-    labels = RunLabels.of_trace(first.meta, SimTrace.layer_path(sim_dir, wanted[0])).as_dict()
+    first_meta = SimTrace.load_meta(sim_dir, wanted[0])
+    labels = RunLabels.of_trace(first_meta, SimTrace.layer_path(sim_dir, wanted[0])).as_dict()
     frame = labels["region_frame"] if cfg.region_frame == "auto" else cfg.region_frame
     params = _params(cfg, frame, task.bead_width_m)
+    regions_art, smooth_art = ctx.inputs.get("regions"), ctx.inputs.get("smooth")
+    regions_dir = regions_art.checked_dir() if regions_art is not None else None
+    smooth_dir = smooth_art.checked_dir() if smooth_art is not None else None
+    jobs = []
+    for L in wanted:
+        layer = task.layers[L]
+        jobs.append(_LayerJob(L, sim_dir, ReferencePath(layer.xyz_m, layer.s_m, layer.extruding), params, regions_dir,
+                              smooth_dir, cfg.base_series_rate_hz))
     statuses: dict[int, dict[str, Any]] = {}
     extra: dict[int, dict[str, Any]] = {}
     solve_times: dict[int, np.ndarray] = {}
-    regions_art = ctx.inputs.get("regions")
-    smooth_art = ctx.inputs.get("smooth")
-
-    def layers():
-        with ctx.progress.task("layers", total=len(wanted), unit="layer") as bar:
-            for L in wanted:
-                if L >= task.n_layers:
-                    raise InputError(f"the simulation ran layer {L}; the task has {task.n_layers} layers")
-                tr = first if L == wanted[0] else trace(L)
-                statuses[L] = {k: tr.meta.get(k) for k in ("status", "message", "mode", "localisation")}
-                layer = task.layers[L]
-                ref = ReferencePath(layer.xyz_m, layer.s_m, layer.extruding)
-                r_lo, r_hi, region_from = _regions_for(tr, L, regions_art)
-                exe = ExecutedLayer(
-                    t_s=tr.t_s, s_m=tr.s_m, ee_ref=tr.ee_ref, ee_true=tr.ee_true, extruding=tr.extruding,
-                    base_true=tr.base_true, base_ref=tr.base_ref, base_est=tr.base_est, region_r_minus=r_lo,
-                    region_r_plus=r_hi, solve_time_s=tr.solve_time_s, iterations=tr.iterations, mpc_update=tr.mpc_update,
-                    base_path_xy=_planned_path(smooth_art, L))
-                keep = _decimate(tr.t_s, cfg.base_series_rate_hz)
-                upd = np.flatnonzero(tr.mpc_update)
-                extra[L] = {"base_t_s": tr.t_s[keep], "base_true": tr.base_true[keep], "base_ref": tr.base_ref[keep],
-                            "region_r_minus": r_lo[keep], "region_r_plus": r_hi[keep], "solve_t_s": tr.t_s[upd],
-                            "iterations": tr.iterations[upd]}
-                solve_times[L] = tr.solve_time_s[upd]
-                statuses[L]["regions_from"] = region_from
-                yield L, ref, exe
-                bar.advance()
-
-    result = evaluate_run(layers(), params, registration_radius_m=cfg.registration_radius_m)
+    evals = {}
+    # Each layer's evaluation takes nothing from the others: they run at once on the engine's workers
+    # (the registration on the layer below comes after, from their results).
+    with ctx.progress.task("layers", total=len(wanted), unit="layer") as bar:
+        mapped = ctx.map if len(jobs) >= cfg.parallel_from_layers else map
+        for L, ev, ext, solves, status in mapped(_evaluate_layer, jobs):
+            evals[L], extra[L], solve_times[L], statuses[L] = ev, ext, solves, status
+            bar.advance()
+    result = finish_run(evals, registration_radius_m=cfg.registration_radius_m)
     for L, ev in result.layers.items():
         mismatch = ev.metrics.get("ref_mismatch_max_mm", float("nan"))
         if np.isfinite(mismatch) and mismatch > 1e3 * cfg.ref_tolerance_m:

@@ -315,3 +315,19 @@ def test_the_report_tells_the_extruder_flow_variants_apart(store, task):
     runs = {r["label"]: r for r in rep.load_json("report.json")["runs"]}
     assert set(runs) == {"hybrid / external, flow coupled_plan", "hybrid / external, flow fixed"}
     assert runs["hybrid / external, flow fixed"]["simulations"] == [sims[1].key]
+
+
+def test_layers_evaluated_at_once_give_the_serial_files(store, task, tmp_path):
+    from armstone.pipeline.artifact import is_timing_file
+    from armstone.pipeline.store import Store
+
+    sim = _sim(store, task)
+    inputs = {"task": task, "simulate": sim}
+    serial = run_stage(EVALUATE, {}, inputs, tmp_path / "a", store=Store(tmp_path / "serial"))
+    parallel = run_stage(EVALUATE, {"parallel_from_layers": 1}, inputs, tmp_path / "b",
+                         store=Store(tmp_path / "parallel"), workers=2)
+    data = [f for f in serial.files() if not is_timing_file(f)]
+    assert parallel.files() == serial.files() and "layer1/paired.npz" in data
+    for name in data:
+        assert serial.path(name).read_bytes() == parallel.path(name).read_bytes(), name
+    assert parallel.metrics == serial.metrics
