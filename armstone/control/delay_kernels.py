@@ -21,7 +21,7 @@ import time
 import numpy as np
 from numba import njit
 
-from armstone.control.kernels import policy_evaluate, world2nozzle_jacobian
+from armstone.control.kernels import policy_evaluate
 
 
 @njit(cache=True)
@@ -156,7 +156,9 @@ def delayed_command(hist, sent, k, x_meas, lat, dt, t0, rate, t_nodes, x_nom, u_
 @njit(cache=True)
 def planned_speeds(t_nodes, x_nom, u_ff, times, m, dt, o, Ro, tip_p, tip_R, b2a_R, b2a_p):
     """:class:`PlannedNozzleSpeed`: the plan's nozzle speed in the x-y plane, (m,), from its nominal
-    states at ``times`` (2 m,: the m times a tick before, then the m a tick after)."""
+    states at ``times`` (2 m,: the m times a tick before, then the m a tick after). The chain's
+    arguments are :class:`armstone.control.kernels.CompiledKinematics`'s (``tip_R`` unused: a
+    position needs no tip orientation)."""
     n_t = times.shape[0]
     nx = x_nom.shape[1]
     last = u_ff.shape[0] - 1
@@ -174,14 +176,53 @@ def planned_speeds(t_nodes, x_nom, u_ff, times, m, dt, o, Ro, tip_p, tip_R, b2a_
         c_, si = math.cos(phi), math.sin(phi)
         X[a, 0] = x_nom[k, 0] + tau * s * (c_ * u_ff[k, 0] - si * u_ff[k, 1])
         X[a, 1] = x_nom[k, 1] + tau * s * (si * u_ff[k, 0] + c_ * u_ff[k, 1])
-    T = world2nozzle_jacobian(np.ascontiguousarray(X[:, :3]), np.ascontiguousarray(X[:, 3:]), o, Ro, tip_p, tip_R,
-                              b2a_R, b2a_p)[0]
+    P = np.empty((n_t, 2))
+    for a in range(n_t):
+        _nozzle_xy(X[a], o, Ro, tip_p, b2a_R, b2a_p, P[a])
     out = np.empty(m)
     for a in range(m):
-        dx = T[m + a, 0, 3] - T[a, 0, 3]
-        dy = T[m + a, 1, 3] - T[a, 1, 3]
+        dx = P[m + a, 0] - P[a, 0]
+        dy = P[m + a, 1] - P[a, 1]
         out[a] = math.sqrt(dx * dx + dy * dy) / dt
     return out
+
+
+@njit(cache=True)
+def _nozzle_xy(x, o, Ro, tip_p, b2a_R, b2a_p, out):
+    """The nozzle's world x and y at state ``x`` (base pose, joints): the position rows of
+    :func:`armstone.control.kernels.world2nozzle_jacobian`'s ``T``, the same operations in their order."""
+    n = o.shape[0]
+    R = np.empty((3, 3))
+    Rp = np.empty((3, 3))
+    p = np.empty(3)
+    for i in range(n):
+        if i == 0:
+            for a in range(3):
+                p[a] = o[0, a]
+                for b in range(3):
+                    Rp[a, b] = Ro[0, a, b]
+        else:
+            for a in range(3):
+                p[a] += R[a, 0] * o[i, 0] + R[a, 1] * o[i, 1] + R[a, 2] * o[i, 2]
+            for a in range(3):
+                for b in range(3):
+                    Rp[a, b] = R[a, 0] * Ro[i, 0, b] + R[a, 1] * Ro[i, 1, b] + R[a, 2] * Ro[i, 2, b]
+        ci, si = math.cos(x[3 + i]), math.sin(x[3 + i])
+        for a in range(3):
+            R[a, 0] = ci * Rp[a, 0] + si * Rp[a, 1]
+            R[a, 1] = ci * Rp[a, 1] - si * Rp[a, 0]
+            R[a, 2] = Rp[a, 2]
+    pt = np.empty(3)
+    for a in range(3):
+        pt[a] = p[a] + R[a, 0] * tip_p[0] + R[a, 1] * tip_p[1] + R[a, 2] * tip_p[2]
+    cy, sy = math.cos(x[2]), math.sin(x[2])
+    w0 = np.empty(3)
+    w1 = np.empty(3)
+    for b in range(3):
+        w0[b] = cy * b2a_R[0, b] - sy * b2a_R[1, b]
+        w1[b] = sy * b2a_R[0, b] + cy * b2a_R[1, b]
+    out[0] = w0[0] * pt[0] + w0[1] * pt[1] + w0[2] * pt[2] + (cy * b2a_p[0] - sy * b2a_p[1] + x[0])
+    out[1] = w1[0] * pt[0] + w1[1] * pt[1] + w1[2] * pt[2] + (sy * b2a_p[0] + cy * b2a_p[1] + x[1])
 
 
 def warm_up() -> float:

@@ -16,6 +16,7 @@ Each update (real-time iteration, Diehl et al.; the SLQ step of OCS2 without its
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -74,6 +75,8 @@ class WholeBodyMPC:
         self.nx = 3 + limits.n_joints
         self.dts = settings.interval_lengths()
         self._offsets = np.concatenate([[0.0], np.cumsum(self.dts)])
+        # the nodes within the tracking window (the first ones: the offsets grow)
+        self._window_nodes = int(np.count_nonzero(self._offsets <= settings.tracking_window_s + 1e-12))
         self.u_lower, self.u_upper = limits.input_bounds()
         self._prev: Policy | None = None
         self._cold = True
@@ -209,12 +212,15 @@ class WholeBodyMPC:
 
     def _check(self, t: float, X: np.ndarray, U: np.ndarray, step: GNStep, ev: CostEval) -> None:
         s = self.settings
-        if not (np.isfinite(X).all() and np.isfinite(U).all() and np.isfinite(step.K).all() and np.isfinite(ev.total)):
+        # One sum of everything: a NaN or an infinity anywhere makes it so (and finite values whose
+        # sum overflows are exploding ones), without an isfinite array of the gains each update.
+        add = np.add.reduce
+        if not math.isfinite(float(add(X, axis=None)) + float(add(U, axis=None)) + float(add(step.K, axis=None))
+                             + float(ev.total)):
             raise ControlDiverged(t, "solve", "the optimised trajectory or its gains are not finite")
         if ev.total > s.max_cost:
             raise ControlDiverged(t, "solve", f"the optimised cost {ev.total:.3g} exceeds max_cost {s.max_cost:.3g}")
-        window = self._offsets <= s.tracking_window_s + 1e-12
-        best = float(np.min(ev.ee_error_m[window]))
+        best = float(ev.ee_error_m[: self._window_nodes].min())
         if best > s.max_ee_error_m:
             raise ControlDiverged(
                 t,
