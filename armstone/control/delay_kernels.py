@@ -21,7 +21,7 @@ import time
 import numpy as np
 from numba import njit
 
-from armstone.control.kernels import policy_evaluate
+from armstone.control.kernels import arm_chain, policy_evaluate
 
 
 @njit(cache=True)
@@ -193,25 +193,8 @@ def _nozzle_xy(x, o, Ro, tip_p, b2a_R, b2a_p, out):
     :func:`armstone.control.kernels.world2nozzle_jacobian`'s ``T``, the same operations in their order."""
     n = o.shape[0]
     R = np.empty((3, 3))
-    Rp = np.empty((3, 3))
     p = np.empty(3)
-    for i in range(n):
-        if i == 0:
-            for a in range(3):
-                p[a] = o[0, a]
-                for b in range(3):
-                    Rp[a, b] = Ro[0, a, b]
-        else:
-            for a in range(3):
-                p[a] += R[a, 0] * o[i, 0] + R[a, 1] * o[i, 1] + R[a, 2] * o[i, 2]
-            for a in range(3):
-                for b in range(3):
-                    Rp[a, b] = R[a, 0] * Ro[i, 0, b] + R[a, 1] * Ro[i, 1, b] + R[a, 2] * Ro[i, 2, b]
-        ci, si = math.cos(x[3 + i]), math.sin(x[3 + i])
-        for a in range(3):
-            R[a, 0] = ci * Rp[a, 0] + si * Rp[a, 1]
-            R[a, 1] = ci * Rp[a, 1] - si * Rp[a, 0]
-            R[a, 2] = Rp[a, 2]
+    arm_chain(x[3:], o, Ro, R, np.empty((3, 3)), p, np.empty((n, 3)), np.empty((n, 3)))
     pt = np.empty(3)
     for a in range(3):
         pt[a] = p[a] + R[a, 0] * tip_p[0] + R[a, 1] * tip_p[1] + R[a, 2] * tip_p[2]

@@ -106,6 +106,32 @@ def linearize(X, U, dts):
 
 
 @njit(cache=True)
+def arm_chain(qk, o, Ro, R, Rp, p, z, pj):
+    """The arm chain at joints ``qk`` (n,), in the arm frame: ``R``, ``p`` become the last joint
+    frame's rotation and origin, ``z[i]``, ``pj[i]`` joint i's axis and origin (``Rp`` is scratch)."""
+    n = o.shape[0]
+    for i in range(n):
+        if i == 0:
+            for a in range(3):
+                p[a] = o[0, a]
+                for b in range(3):
+                    Rp[a, b] = Ro[0, a, b]
+        else:
+            for a in range(3):
+                p[a] += R[a, 0] * o[i, 0] + R[a, 1] * o[i, 1] + R[a, 2] * o[i, 2]
+            for a in range(3):
+                for b in range(3):
+                    Rp[a, b] = R[a, 0] * Ro[i, 0, b] + R[a, 1] * Ro[i, 1, b] + R[a, 2] * Ro[i, 2, b]
+        ci, si = math.cos(qk[i]), math.sin(qk[i])
+        for a in range(3):
+            R[a, 0] = ci * Rp[a, 0] + si * Rp[a, 1]
+            R[a, 1] = ci * Rp[a, 1] - si * Rp[a, 0]
+            R[a, 2] = Rp[a, 2]
+            z[i, a] = Rp[a, 2]
+            pj[i, a] = p[a]
+
+
+@njit(cache=True)
 def world2nozzle_jacobian(base, q, o, Ro, tip_p, tip_R, b2a_R, b2a_p):
     """:meth:`armstone.robot.kinematics.WholeBodyKinematics.world2nozzle_jacobian` for a chain
     whose joint frames have their axis on z (``ArmKinematics._prepare``'s ``_o``, ``_Ro``).
@@ -121,26 +147,7 @@ def world2nozzle_jacobian(base, q, o, Ro, tip_p, tip_R, b2a_R, b2a_p):
     z = np.empty((n, 3))
     pj = np.empty((n, 3))
     for k in range(m):
-        # the arm chain (arm frame)
-        for i in range(n):
-            if i == 0:
-                for a in range(3):
-                    p[a] = o[0, a]
-                    for b in range(3):
-                        Rp[a, b] = Ro[0, a, b]
-            else:
-                for a in range(3):
-                    p[a] += R[a, 0] * o[i, 0] + R[a, 1] * o[i, 1] + R[a, 2] * o[i, 2]
-                for a in range(3):
-                    for b in range(3):
-                        Rp[a, b] = R[a, 0] * Ro[i, 0, b] + R[a, 1] * Ro[i, 1, b] + R[a, 2] * Ro[i, 2, b]
-            ci, si = math.cos(q[k, i]), math.sin(q[k, i])
-            for a in range(3):
-                R[a, 0] = ci * Rp[a, 0] + si * Rp[a, 1]
-                R[a, 1] = ci * Rp[a, 1] - si * Rp[a, 0]
-                R[a, 2] = Rp[a, 2]
-                z[i, a] = Rp[a, 2]
-                pj[i, a] = p[a]
+        arm_chain(q[k], o, Ro, R, Rp, p, z, pj)
         pt = np.empty(3)
         Rt = np.empty((3, 3))
         for a in range(3):
