@@ -357,6 +357,9 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar, contextlib.ExitStack() as stack:
         if live is not None:
             stack.callback(live.close)
+        from concurrent.futures import ThreadPoolExecutor
+
+        writer = stack.enter_context(ThreadPoolExecutor(max_workers=1, thread_name_prefix="memo-writer"))
         # The live view shows one layer after another on the run's timeline: it runs in this process.
         in_process = ctx.workers <= 1 or len(jobs) <= 1 or live is not None
 
@@ -392,9 +395,14 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 if diverged is not None:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
                                     L, diverged[0], diverged[1])
-                unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
+                # The memo's copy is written on a thread while the layer's files are: its compression
+                # lets go of the GIL, so it overlaps them (the run's tail is the last layer's writing).
+                memo_write = None
                 if L in memo and not memo[L].done:
-                    walls["write_memo_s"] = _memo_store(memo[L], trace, diverged, ctx.log)
+                    memo_write = writer.submit(_memo_store, memo[L], trace, diverged, ctx.log)
+                unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
+                if memo_write is not None:
+                    walls["write_memo_s"] = memo_write.result()
                 unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(span[L])
