@@ -209,7 +209,7 @@ def cmd_timing(args) -> None:
     m = runs[-1] if args.repeat == 1 else med
     layer_s = 1731.0
     per_sim_s = m["wall_s"] / m["simulated_s"]
-    files_per_sim_s = sum(m.get(k, 0.0) for k in ("write_trace_s", "write_mcap_s", "write_csv_s")) / m["simulated_s"]
+    files_per_sim_s = sum(m.get(k, 0.0) for k in ("write_trace_s", "write_bead_s", "write_mcap_s", "write_csv_s")) / m["simulated_s"]
     print(f"extrapolated to the full 1731 s bowtie layer: loop {per_sim_s * layer_s:.1f} s, files "
           f"{files_per_sim_s * layer_s:.1f} s, total {(per_sim_s + files_per_sim_s) * layer_s:.1f} s (target < 84 s); "
           f"of it the MPC's solves {m['mpc_solves_s'] / m['simulated_s'] * layer_s:.1f} s, the rest (plant, "
