@@ -219,7 +219,16 @@ def start_lift_m(mpc: MPCSettings, ref) -> float:
 def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
                   contact_rate_hz: float, file_timings: dict[str, float],
                   extruder=None) -> tuple[dict[str, float], dict[str, float]]:
-    """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s).
+    """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s):
+    :func:`layer_measures` then :func:`finish_results`."""
+    return finish_results(trace, layer_measures(trace, ref, model, task, earlier, contact_rate_hz, extruder),
+                          file_timings)
+
+
+def layer_measures(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
+                   contact_rate_hz: float, extruder=None) -> dict[str, float]:
+    """What is measured on the layer's trace, the wall-clock figures among it (:func:`finish_results`
+    sets them apart); needs nothing of its files, so it can run while they are written.
 
     ``extruder`` (:class:`armstone.sim.extruder_settings.ExtruderSettings`, optional): the extruder model
     whose bead widths the metrics report (``bead_width_*``).
@@ -232,7 +241,7 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
     from armstone.robot.kinematics import ArmKinematics
     from armstone.sim.contacts import footprint_contacts
     from armstone.sim.fault_metrics import fault_metrics
-    from armstone.sim.metrics import WALL_CLOCK_METRICS, branch_metrics, layer_metrics
+    from armstone.sim.metrics import branch_metrics, layer_metrics
     from armstone.sim.print_clearance import layer_clearance
     from armstone.sim.timeline import rate_ticks
     from armstone.task.layer import ORDER_STRIDE
@@ -251,6 +260,15 @@ def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Se
 
         m |= bead_width_metrics(trace, extruder, task.bead_width_m, task.layer_height_m, task.speed_mps)
     m |= branch_metrics(branch_classes(ArmKinematics.from_model(model), trace.q))
+    return m
+
+
+def finish_results(trace: SimTrace, measures: dict[str, float],
+                   file_timings: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    """The layer's metrics and wall-clock timings from :func:`layer_measures` and its files' write times."""
+    from armstone.sim.metrics import WALL_CLOCK_METRICS
+
+    m = dict(measures)
     walls = {k: float(m.pop(k)) for k in WALL_CLOCK_METRICS}
     walls.update(file_timings)
     if "faults" in trace.meta:

@@ -264,23 +264,28 @@ def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, sta
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
     from armstone.sim.bead import DepositedBead
     from armstone.sim.layer_log import LogRates
-    from armstone.sim.layer_run import layer_results
+    from armstone.sim.layer_run import finish_results, layer_measures
     from armstone.sim.session import write_layer_files
     from armstone.sim.trace import SimTrace
 
     lg = cfg.log
     rates = LogRates(lg.transform_rate_hz, lg.plot_rate_hz, lg.scene_rate_hz, lg.scene_point_spacing_m, lg.compression,
                      lg.state_rate_hz)
-    timings = write_layer_files(
-        trace, ref, trace_path=unit.path(SimTrace.FILE), bead_path=unit.path(DepositedBead.FILE),
-        log_path=unit.path("log.mcap") if lg.mcap else None,
-        commands_path=unit.path("commands.csv") if lg.csv else None,
-        rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
-        timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot,
-    )
+    from concurrent.futures import ThreadPoolExecutor
+
     extruder = settings_from(ExtruderSettings, cfg.extruder)
-    return layer_results(trace, ref, model, task, earlier, cfg.contact_rate_hz, timings,
-                         extruder if extruder.enabled else None)
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="layer-files") as pool:
+        # The files on a thread, the metrics here: the clearance's k-d tree queries let go of the GIL.
+        files = pool.submit(
+            write_layer_files, trace, ref, trace_path=unit.path(SimTrace.FILE), bead_path=unit.path(DepositedBead.FILE),
+            log_path=unit.path("log.mcap") if lg.mcap else None,
+            commands_path=unit.path("commands.csv") if lg.csv else None,
+            rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
+            timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot)
+        measures = layer_measures(trace, ref, model, task, earlier, cfg.contact_rate_hz,
+                                  extruder if extruder.enabled else None)
+        timings = files.result()
+    return finish_results(trace, measures, timings)
 
 
 def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
