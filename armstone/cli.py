@@ -5,8 +5,8 @@ Exit codes: 0 ok, 1 a stage failed (or status found stale stages, or verify foun
 regression or a broken ``require:`` of the pipeline, 130 interrupted.
 """
 
-from __future__ import annotations
-
+# No ``from __future__ import annotations``: typer reads every command's signature when it builds
+# the command line, and string annotations cost it an eval (and a compile) each, on every run.
 import json
 import sys
 from pathlib import Path

@@ -3,8 +3,8 @@
 The engine does not import the stages: :func:`register` is handed the function that lists them.
 """
 
-from __future__ import annotations
-
+# No ``from __future__ import annotations``: typer reads every command's signature when it builds
+# the command line, and string annotations cost it an eval (and a compile) each, on every run.
 import json
 from collections.abc import Callable
 from pathlib import Path
