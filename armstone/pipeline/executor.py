@@ -7,15 +7,16 @@ no chance to shut its pool down: each worker asks the kernel for SIGKILL when it
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the pool's modules load with the first pool: a run whose stages are cached makes none
+    from concurrent.futures import ProcessPoolExecutor
 
 _PR_SET_PDEATHSIG = 1
 #: How often a worker checks that its parent is alive, s (the fallback to the kernel's signal).
@@ -61,6 +62,9 @@ def die_with_parent(parent_pid: int) -> None:
 
 def worker_pool(workers: int) -> ProcessPoolExecutor:
     """A spawned process pool whose workers die with this process."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     ctx = multiprocessing.get_context("spawn")
     return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=die_with_parent,
                                initargs=(os.getpid(),))
