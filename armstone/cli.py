@@ -7,8 +7,10 @@ regression or a broken ``require:`` of the pipeline, 130 interrupted.
 
 # No ``from __future__ import annotations``: typer reads every command's signature when it builds
 # the command line, and string annotations cost it an eval (and a compile) each, on every run.
+import contextlib
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -51,10 +53,35 @@ def _store(path: Path | None, reporter: Any = None) -> Any:
 
 
 def _load(pipeline: str, sets: list[str]) -> Any:
-    from armstone.pipeline.spec import find_pipeline, load_pipeline
-    from armstone.stages import registry
+    with _collector_paused():
+        from armstone.pipeline.spec import find_pipeline, load_pipeline
+        from armstone.stages import registry
 
-    return load_pipeline(find_pipeline(pipeline), registry(), sets)
+        return load_pipeline(find_pipeline(pipeline), registry(), sets)
+
+
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cycle collector off while the stage registry loads and the pipeline resolves, and
+    what that made moved out of its sight afterwards (``gc.freeze``).
+
+    Loading makes tens of thousands of objects that live as long as the process (the config
+    models, their validators and serializers, the settings dataclasses, the resolved pipeline);
+    otherwise every later collection, the running stages' too, would walk them again. Objects
+    frozen are still freed when nothing refers to them; only cyclic garbage made while loading
+    stays until the process ends. The collector is back on before any stage runs. A warm smoke
+    no-op: 1,617 M instructions against 1,678 M.
+    """
+    import gc
+
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if was_on:
+            gc.enable()
 
 
 @app.callback(invoke_without_command=True)
