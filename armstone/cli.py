@@ -70,7 +70,7 @@ def _collector_paused() -> Iterator[None]:
     otherwise every later collection, the running stages' too, would walk them again. Objects
     frozen are still freed when nothing refers to them; only cyclic garbage made while loading
     stays until the process ends. The collector is back on before any stage runs. A warm smoke
-    no-op: 1,617 M instructions against 1,678 M.
+    no-op: 1,658 M instructions against 1,729 M (valgrind cachegrind).
     """
     import gc
 
