@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from armstone.errors import InputError
@@ -41,6 +40,7 @@ from armstone.pipeline.requirements import Requirement
 from armstone.pipeline.schema import schema_has, suggest
 from armstone.pipeline.stage import StageConfig, StageDef
 from armstone.pipeline.validation import nonfinite_problems, validation_problems
+from armstone.pipeline.yamlout import safe_dump
 from armstone.pipeline.yamlsrc import Loc, Located, load_located, merge_into
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
@@ -407,4 +407,4 @@ def dump_resolved(p: Pipeline, keys: dict[str, str] | None = None) -> str:
             for st in p.stages.values()
         },
     }
-    return yaml.safe_dump(body, sort_keys=False)
+    return safe_dump(body)  # yaml.safe_dump's text (armstone.pipeline.yamlout)
