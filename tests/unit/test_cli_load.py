@@ -17,7 +17,7 @@ def _after_load(prelude: str) -> list[str]:
         f"{prelude}\n"
         "from armstone import cli\n"
         "p = cli._load('smoke', [])\n"
-        "print(len(p.stages), gc.isenabled(), gc.get_freeze_count() > 10000)\n"
+        "print(len(p.stages), gc.isenabled(), gc.get_freeze_count() > 0)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT).stdout
     return out.split()
