@@ -11,6 +11,7 @@ purpose -- RI >= 0.4 asks for a margin of tilts around -z -- so agreement is hig
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -19,9 +20,11 @@ import numpy as np
 MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
 
 
-def sample_print_points(model, rm, n: int, rng: np.random.Generator, z_range_m: tuple[float, float]) -> np.ndarray:
-    """Uniform print points around the arm, outside the footprint. Shape (n, 3), base frame."""
-    reach = float(rm.stats.get("reach_bound_m", 0.9))
+def sample_print_points(model, reach_m: float, n: int, rng: np.random.Generator,
+                        z_range_m: tuple[float, float]) -> np.ndarray:
+    """Uniform print points around the arm out to ``reach_m`` from joint 1's axis (the map's
+    ``reach_bound_m``), outside the footprint. Shape (n, 3), base frame."""
+    reach = float(reach_m)
     centre = model.base2arm[:2, 3]
     half = 0.5 * model.base_size_m[:2]
     out = np.zeros((0, 3))
@@ -43,6 +46,60 @@ def _ik_chunk(args: tuple[str, np.ndarray, dict]) -> np.ndarray:
     robot_json, points, kwargs = args
     ik = NozzleIK(RobotModel.load(robot_json), **kwargs)
     return np.array([ik.solve(p).success for p in points], dtype=bool)
+
+
+@dataclass
+class AgreementPlan:
+    """The agreement check split into its IK pieces of work (:attr:`tasks`, ``(fn, arg)`` pairs for
+    ``map_fn(call_task, ...)``; they need the robot only, not the map, so they may run beside the
+    map's chunks) and the comparison with the map (:meth:`finish`)."""
+
+    points: np.ndarray  # (n, 3) base frame
+    ri_bound: float
+    tasks: list[tuple[Callable[[Any], Any], Any]] = field(default_factory=list)
+
+    def finish(self, rm, ik_results: Iterable[np.ndarray]) -> dict[str, Any]:
+        """The verdicts of the map ``rm`` beside those of the tasks' IK (results in task order)."""
+        pts = self.points
+        ri = rm.ri_at(pts, np.zeros_like(pts), which="print")
+        ik = np.concatenate([np.zeros(0, dtype=bool), *ik_results])
+        irm = ri >= self.ri_bound
+        return {
+            "agreement": float(np.mean(irm == ik)),
+            "agreement_any": float(np.mean((ri > 0) == ik)),
+            "irm_yes_ik_yes": int(np.sum(irm & ik)),
+            "irm_yes_ik_no": int(np.sum(irm & ~ik)),
+            "irm_no_ik_yes": int(np.sum(~irm & ik)),
+            "irm_no_ik_no": int(np.sum(~irm & ~ik)),
+            "n_points": int(len(pts)),
+            "points": pts,
+            "ri": ri,
+            "ik": ik,
+        }
+
+
+def plan_agreement(
+    robot_json: str | Path,
+    reach_m: float,
+    *,
+    n_points: int = 2000,
+    seed: int = 0,
+    ri_bound: float = 0.4,
+    z_range_m: tuple[float, float] = (0.01, 0.05),
+    ik_kwargs: dict | None = None,
+    chunks: int = 8,
+) -> AgreementPlan:
+    """The points of :func:`ik_agreement` and its IK tasks (parameters as there; ``reach_m`` the
+    map's ``reach_bound_m``). NozzleIK's answer for a point does not depend on the others
+    (fresh seeds per call), so the chunking does not change the verdicts."""
+    from armstone.robot.model import RobotModel
+
+    model = RobotModel.load(robot_json)
+    rng = np.random.default_rng(seed)
+    pts = sample_print_points(model, reach_m, n_points, rng, z_range_m)
+    parts = np.array_split(pts, max(1, min(chunks, len(pts))))
+    tasks = [(_ik_chunk, (str(robot_json), p, dict(ik_kwargs or {}))) for p in parts]
+    return AgreementPlan(points=pts, ri_bound=ri_bound, tasks=tasks)
 
 
 def ik_agreement(
@@ -82,24 +139,10 @@ def ik_agreement(
         ``agreement`` (fraction), ``agreement_any`` (RI > 0 vs IK), the confusion counts
         ``irm_yes_ik_yes`` ..., ``n_points``, and the arrays ``points``, ``ri``, ``ik``.
     """
-    from armstone.robot.model import RobotModel
+    plan = plan_agreement(robot_json, float(rm.stats.get("reach_bound_m", 0.9)), n_points=n_points, seed=seed,
+                          ri_bound=ri_bound, z_range_m=z_range_m, ik_kwargs=ik_kwargs, chunks=chunks)
+    return plan.finish(rm, map_fn(_ik_task, [arg for _, arg in plan.tasks]))
 
-    model = RobotModel.load(robot_json)
-    rng = np.random.default_rng(seed)
-    pts = sample_print_points(model, rm, n_points, rng, z_range_m)
-    ri = rm.ri_at(pts, np.zeros_like(pts), which="print")
-    parts = np.array_split(pts, max(1, min(chunks, len(pts))))
-    ik = np.concatenate(list(map_fn(_ik_chunk, [(str(robot_json), p, dict(ik_kwargs or {})) for p in parts])))
-    irm = ri >= ri_bound
-    return {
-        "agreement": float(np.mean(irm == ik)),
-        "agreement_any": float(np.mean((ri > 0) == ik)),
-        "irm_yes_ik_yes": int(np.sum(irm & ik)),
-        "irm_yes_ik_no": int(np.sum(irm & ~ik)),
-        "irm_no_ik_yes": int(np.sum(~irm & ik)),
-        "irm_no_ik_no": int(np.sum(~irm & ~ik)),
-        "n_points": int(len(pts)),
-        "points": pts,
-        "ri": ri,
-        "ik": ik,
-    }
+
+def _ik_task(args: tuple[str, np.ndarray, dict]) -> np.ndarray:
+    return _ik_chunk(args)

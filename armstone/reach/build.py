@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, replace
+from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -222,6 +222,64 @@ def build_reachability_map(
         Before any work when the arm breaks the builder's assumptions (:func:`check_symmetry`), a
         setting is out of range, or the resolution needs more memory than is available.
     """
+    plan = plan_build(model, settings)
+    return plan.finish(map_fn(call_task, plan.tasks), progress)
+
+
+@dataclass
+class BuildPlan:
+    """A map build split into its pieces of work (:attr:`tasks`, for ``map_fn(call_task, ...)``, in
+    any process and order) and the serial gathering of their results (:meth:`finish`).
+
+    The stage runs other work (the agreement check's IK) in the same pool beside these tasks, so
+    that neither leaves a core idle at its tail.
+    """
+
+    model: Any
+    settings: MapSettings
+    grid: dict[str, Any]
+    dirs: dict[str, np.ndarray]
+    n_vox: int
+    n_forward: int
+    tasks: list[tuple[Callable[[Any], Any], Any]]
+    t0: float
+
+    @property
+    def reach_m(self) -> float:
+        """The arm's reach bound from the shoulder, m (saved as the ``reach_bound_m`` stat)."""
+        return float(self.grid["reach_m"])
+
+    def finish(self, results: Iterable[dict[str, Any]], progress: Callable[[int], None] | None = None
+               ) -> ReachabilityMap:
+        """The map from the results of :attr:`tasks`, in their order."""
+        s = self.settings
+        ri, counts = _gather(results, self.grid, self.dirs, progress)
+        stats = _map_stats(ri, counts, self.dirs, s, self.n_vox, self.n_forward, self.grid["reach_m"])
+        origin = np.array([self.grid["x"][0], self.grid["y"][0], self.grid["z"][0]]) - 0.5 * s.resolution_m
+        settings_dict = {k: v for k, v in asdict(s).items() if k != "memory_limit_bytes"}
+        rm = ReachabilityMap(
+            origin_m=origin, resolution_m=s.resolution_m, ri=ri, base2arm=self.model.base2arm.copy(),
+            directions=self.dirs, n_yaw=s.n_yaw, settings=settings_dict, stats=stats,
+        )
+        rm.build_time_s = time.perf_counter() - self.t0  # not saved: the file stays the same for the same inputs
+        return rm
+
+
+def call_task(task: tuple[Callable[[Any], Any], Any]) -> Any:
+    """``fn(arg)`` of a task ``(fn, arg)``: one function for a pool's map over mixed work (it pickles)."""
+    fn, arg = task
+    return fn(arg)
+
+
+def plan_build(model: RobotModel, settings: MapSettings) -> BuildPlan:
+    """The serial part of :func:`build_reachability_map` before the chunks: checks, grid, forward
+    samples and their KD tree, the random seeds; the chunks' tasks seed their IK themselves.
+
+    Raises
+    ------
+    InputError
+        As :func:`build_reachability_map`, before any work.
+    """
     from armstone.robot.hulls import HullSet
     from armstone.robot.kinematics import ArmKinematics
     from armstone.robot.proxies import CapsuleSet
@@ -248,16 +306,8 @@ def build_reachability_map(
         for w in dirs
     }
     jobs = _chunk_jobs(model, kin, caps, hulls, yaw_sign, grid, dirs, s, tree, q_fwd, random_seeds)
-    ri, counts = _gather(map_fn(run_chunk, jobs), grid, dirs, progress)
-    stats = _map_stats(ri, counts, dirs, s, n_vox, len(q_fwd), grid["reach_m"])
-    origin = np.array([grid["x"][0], grid["y"][0], grid["z"][0]]) - 0.5 * s.resolution_m
-    settings_dict = {k: v for k, v in asdict(s).items() if k != "memory_limit_bytes"}
-    rm = ReachabilityMap(
-        origin_m=origin, resolution_m=s.resolution_m, ri=ri, base2arm=model.base2arm.copy(),
-        directions=dirs, n_yaw=s.n_yaw, settings=settings_dict, stats=stats,
-    )
-    rm.build_time_s = time.perf_counter() - t0  # not saved: the file stays the same for the same inputs
-    return rm
+    return BuildPlan(model=model, settings=s, grid=grid, dirs=dirs, n_vox=n_vox, n_forward=len(q_fwd),
+                     tasks=[(seed_and_run_chunk, j) for j in jobs], t0=t0)
 
 
 def _check_ranges(s: MapSettings) -> None:
@@ -283,10 +333,45 @@ def _check_memory(s: MapSettings, grid: dict[str, Any], n_vox: int, n_caps: int,
         )
 
 
+@dataclass
+class SeedingJob:
+    """A chunk and what its IK seeds come from (pickled to a worker, which draws them itself)."""
+
+    job: ChunkJob  # its ``seeds`` still empty
+    tree: Any  # cKDTree over the forward samples' features
+    q_fwd: np.ndarray  # (f, n) their configurations
+    random: dict[str, np.ndarray]  # set -> (t, random_seeds_per_target, n) the chunk's random seeds
+    seeds_per_target: int
+    seed_pool_factor: int
+    seed_axis_weight_m: float
+
+
+def chunk_seeds(sj: SeedingJob) -> dict[str, np.ndarray]:
+    """Per set, each target's IK seeds: the nearest forward samples (distinct branches first, see
+    :func:`diverse_seeds`), then its random seeds."""
+    job, q_fwd = sj.job, sj.q_fwd
+    seeds = {}
+    for which in job.directions:
+        _, pos, axes = chunk_targets(job, which)
+        feat = np.column_stack([pos[:, 0], pos[:, 2], sj.seed_axis_weight_m * axes])
+        k = min(sj.seeds_per_target * sj.seed_pool_factor, len(q_fwd))
+        _, idx = sj.tree.query(feat, k=k) if len(feat) else (None, np.zeros((0, k), int))
+        near = diverse_seeds(q_fwd[np.asarray(idx).reshape(len(feat), k)], sj.seeds_per_target, job.seed_spread_rad)
+        if which in sj.random:
+            near = np.concatenate([near, sj.random[which]], axis=1)
+        seeds[which] = near
+    return seeds
+
+
+def seed_and_run_chunk(sj: SeedingJob) -> dict[str, object]:
+    """Worker: a chunk's seeds (:func:`chunk_seeds`), then :func:`armstone.reach.layers.run_chunk`."""
+    return run_chunk(replace(sj.job, seeds=chunk_seeds(sj)))
+
+
 def _chunk_jobs(model: RobotModel, kin, caps, hulls, yaw_sign, grid: dict[str, Any], dirs: dict[str, np.ndarray],
-                s: MapSettings, tree, q_fwd: np.ndarray, random_seeds: dict[str, np.ndarray]) -> list[ChunkJob]:
-    """One job per chunk of z layers, each with its targets' IK seeds: the nearest forward samples
-    (distinct branches first) and the random seeds drawn for the whole grid."""
+                s: MapSettings, tree, q_fwd: np.ndarray, random_seeds: dict[str, np.ndarray]) -> list[SeedingJob]:
+    """One job per chunk of z layers, each with what its targets' IK seeds come from: the forward
+    samples' tree and the random seeds drawn for the whole grid."""
     stat = _static_geometry(caps)
     layers_all = np.arange(len(grid["z"]))
     n_chunks = max(1, min(s.chunks, len(layers_all)))
@@ -302,19 +387,14 @@ def _chunk_jobs(model: RobotModel, kin, caps, hulls, yaw_sign, grid: dict[str, A
             margin_m=s.collision_margin_m, tip_in_box_collides=_tip_covered(caps, kin), hulls=hulls,
             shared_seeds=s.shared_seeds, seed_spread_rad=s.seed_spread_rad, **stat,
         )
-        seeds = {}
-        for which in dirs:
-            cell, pos, axes = chunk_targets(job, which)
-            feat = np.column_stack([pos[:, 0], pos[:, 2], s.seed_axis_weight_m * axes])
-            k = min(s.seeds_per_target * s.seed_pool_factor, len(q_fwd))
-            _, idx = tree.query(feat, k=k) if len(feat) else (None, np.zeros((0, k), int))
-            near = diverse_seeds(q_fwd[np.asarray(idx).reshape(len(feat), k)], s.seeds_per_target, s.seed_spread_rad)
-            if s.random_seeds_per_target:
-                d = np.tile(np.arange(len(dirs[which])), len(feat) // max(len(dirs[which]), 1))
-                rand = random_seeds[which][cell[:, 1], cell[:, 0], d]
-                near = np.concatenate([near, rand], axis=1)
-            seeds[which] = near
-        jobs.append(replace(job, seeds=seeds))
+        random = {}
+        if s.random_seeds_per_target:
+            for which in dirs:
+                cell, _, _ = chunk_targets(job, which)
+                d = np.tile(np.arange(len(dirs[which])), len(cell) // max(len(dirs[which]), 1))
+                random[which] = random_seeds[which][cell[:, 1], cell[:, 0], d]
+        jobs.append(SeedingJob(job=job, tree=tree, q_fwd=q_fwd, random=random, seeds_per_target=s.seeds_per_target,
+                               seed_pool_factor=s.seed_pool_factor, seed_axis_weight_m=s.seed_axis_weight_m))
     return jobs
 
 

@@ -60,10 +60,12 @@ IrmConfig = config_model(
 
 
 def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
+    from itertools import islice
+
     import numpy as np
 
-    from armstone.reach.agreement import ik_agreement
-    from armstone.reach.build import build_reachability_map
+    from armstone.reach.agreement import plan_agreement
+    from armstone.reach.build import call_task, plan_build
     from armstone.robot.model import RobotModel
     from armstone.viz.reach_plot import plot_arm_plane, plot_horizontal_slices
 
@@ -71,17 +73,24 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     robot_json = ctx.input("robot").checked_dir() / RobotModel.FILE
     model = RobotModel.load(robot_json)
     settings = settings_from(MapSettings, c)
-    with ctx.progress.task("map chunks", total=c.chunks, unit="chunk") as bar:
-        rm = build_reachability_map(model, settings, map_fn=ctx.map, progress=bar.update)
-    metrics = {k: float(v) for k, v in rm.stats.items()}
-    ctx.timings["build_time_s"] = float(rm.build_time_s or 0.0)  # wall-clock: apart from the results
+    plan = plan_build(model, settings)
     a = c.agreement
+    # the agreement's IK needs the robot only: its tasks run in the same pool after the map's
+    # chunks, filling the cores the last chunks leave idle
+    check = None
     if a.n_points > 0:
-        with ctx.progress.task("IK agreement", total=1, unit="check") as bar:
-            res = ik_agreement(robot_json, rm, n_points=a.n_points, seed=a.seed, ri_bound=a.ri_bound,
+        check = plan_agreement(robot_json, plan.reach_m, n_points=a.n_points, seed=a.seed, ri_bound=a.ri_bound,
                                z_range_m=(a.z_min_m, a.z_max_m),
                                ik_kwargs={"restarts": a.restarts, "candidate_seeds": a.candidate_seeds},
-                               chunks=max(ctx.workers, 1) * 2, map_fn=ctx.map)
+                               chunks=max(ctx.workers, 1) * AGREEMENT_CHUNKS_PER_WORKER)
+    results = iter(ctx.map(call_task, plan.tasks + (check.tasks if check else [])))
+    with ctx.progress.task("map chunks", total=len(plan.tasks), unit="chunk") as bar:
+        rm = plan.finish(islice(results, len(plan.tasks)), progress=bar.update)
+    metrics = {k: float(v) for k, v in rm.stats.items()}
+    ctx.timings["build_time_s"] = float(rm.build_time_s or 0.0)  # wall-clock: apart from the results
+    if check is not None:
+        with ctx.progress.task("IK agreement", total=1, unit="check") as bar:
+            res = check.finish(rm, results)
             bar.advance()
         ctx.out.save_npz("agreement.npz", points=res["points"], ri=res["ri"], ik=res["ik"])
         for k, v in res.items():
@@ -96,6 +105,11 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     plot_arm_plane(rm, ctx.out.path("ri_arm_plane.png"), footprint_height_m=float(model.base_size_m[2]),
                    base_length_m=float(model.base_size_m[0]))
     return metrics
+
+
+#: Pieces of the agreement check per worker (chosen here: small pieces fill the cores the map's
+#: last chunks leave idle; each piece builds its own NozzleIK, ~0.3 s).
+AGREEMENT_CHUNKS_PER_WORKER = 4
 
 
 STAGE = StageDef(
