@@ -446,6 +446,12 @@ def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray],
                     E[:, 0] = c * x - sn * E[:, 1]
                     E[:, 1] = sn * x + c * E[:, 1]
                     P.append(E)
+                # the cheap slab test first: the boxes are turned for the capsules it keeps only
+                # (box_contact_each repeats it on them, with the same result)
+                cand = caps.box_slab_hits(P[0], P[1], radius[cp], job.margin_m)
+                it, cp, c, sn, P = it[cand], cp[cand], c[cand], sn[cand], [P[0][cand], P[1][cand]]
+                if len(it) == 0:
+                    continue
                 Cb, Rb = _turned_boxes(caps, swept[cp], sol["F"][t_idx[it], slot], c, sn, per_item=True)
                 if job.hulls is None:
                     touch = caps.box_contact_each(P[0], P[1], radius[cp], job.margin_m, group=it,
@@ -457,8 +463,7 @@ def sweep_layers(job: ChunkJob, which: str, sol: dict[str, np.ndarray],
                 touch &= ~hit[it]  # items found in contact already (in an earlier block)
                 pk = unique_rows(it[touch], job.hulls.capsule_part[swept[cp[touch]]])  # (item, part)
                 F = sol["F"][t_idx[pk[:, 0]], slot]
-                got, n = job.hulls.box_contact(pk[:, 1], job.hulls.placements(pk[:, 1], F, ph[v_idx[pk[:, 0]]]),
-                                               job.margin_m, group=pk[:, 0])
+                got, n = job.hulls.box_contact_any(pk[:, 1], F, ph[v_idx[pk[:, 0]]], pk[:, 0], job.margin_m)
                 hit[pk[got, 0]] = True
                 self_checks[1] += n
             clear = ~hit

@@ -197,8 +197,10 @@ class HullSet:
         Parameters
         ----------
         part_a, part_b : ndarray of int, shape (k,)
-        arm2a, arm2b : ndarray, shape (k, 4, 4)
+        arm2a : ndarray, shape (k, 4, 4)
             Their poses (:meth:`placements`).
+        arm2b : ndarray, shape (k, 4, 4) or (4, 4)
+            Likewise; one (4, 4) pose is that of every ``part_b`` (set in coal once).
         margin_m : float
             coal's security margin: parts closer than this count as touching (placo: 0).
         group : ndarray of int, shape (k,), optional
@@ -220,27 +222,36 @@ class HullSet:
         req.num_max_contacts = 1
         req.security_margin = float(margin_m)
         res = coal.CollisionResult()
-        tf_a, tf_b = coal.Transform3s(), coal.Transform3s()
         part_a, part_b = np.asarray(part_a, dtype=int), np.asarray(part_b, dtype=int)
-        swap = ~self.first[part_a, part_b]
-        i1, i2 = np.where(swap, part_b, part_a).tolist(), np.where(swap, part_a, part_b).tolist()
-        T1, T2 = np.where(swap[:, None, None], arm2b, arm2a), np.where(swap[:, None, None], arm2a, arm2b)
-        R1, p1 = np.ascontiguousarray(T1[:, :3, :3]), np.ascontiguousarray(T1[:, :3, 3])
-        R2, p2 = np.ascontiguousarray(T2[:, :3, :3]), np.ascontiguousarray(T2[:, :3, 3])
+        swap = (~self.first[part_a, part_b]).tolist()
+        ia, ib = part_a.tolist(), part_b.tolist()
+        Ra, pa = np.ascontiguousarray(arm2a[:, :3, :3]), np.ascontiguousarray(arm2a[:, :3, 3])
+        tf_a, tf_b = coal.Transform3s(), coal.Transform3s()
+        fixed_b = np.ndim(arm2b) == 2
+        if fixed_b:
+            tf_b.setRotation(np.ascontiguousarray(arm2b[:3, :3]))
+            tf_b.setTranslation(np.ascontiguousarray(arm2b[:3, 3]))
+        else:
+            Rb, pb = np.ascontiguousarray(arm2b[:, :3, :3]), np.ascontiguousarray(arm2b[:, :3, 3])
         out = np.zeros(len(part_a), dtype=bool)
         done: set[int] = set()
         gs = group.tolist() if group is not None else None
         n = 0
-        for e in range(len(i1)):
+        collide = coal.collide
+        for e in range(len(ia)):
             if gs is not None and gs[e] in done:
                 continue
-            tf_a.setRotation(R1[e])
-            tf_a.setTranslation(p1[e])
-            tf_b.setRotation(R2[e])
-            tf_b.setTranslation(p2[e])
+            tf_a.setRotation(Ra[e])
+            tf_a.setTranslation(pa[e])
+            if not fixed_b:
+                tf_b.setRotation(Rb[e])
+                tf_b.setTranslation(pb[e])
             res.clear()
             n += 1
-            if coal.collide(geoms[i1[e]], tf_a, geoms[i2[e]], tf_b, req, res):
+            # the pair in placo's order (HullSet.first)
+            hit = (collide(geoms[ib[e]], tf_b, geoms[ia[e]], tf_a, req, res) if swap[e] else
+                   collide(geoms[ia[e]], tf_a, geoms[ib[e]], tf_b, req, res))
+            if hit:
                 out[e] = True
                 if gs is not None:
                     done.add(gs[e])
@@ -249,8 +260,48 @@ class HullSet:
     def box_contact(self, parts: np.ndarray, arm2part: np.ndarray, margin_m: float = 0.0,
                     group: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """:meth:`collide` of moving parts (poses ``arm2part`` (k, 4, 4)) with the base box."""
-        box = np.broadcast_to(self.frame2part[self.box_part], (len(parts), 4, 4))
-        return self.collide(parts, arm2part, np.full(len(parts), self.box_part), box, margin_m, group)
+        return self.collide(parts, arm2part, np.full(len(parts), self.box_part), self.frame2part[self.box_part],
+                            margin_m, group)
+
+    def box_contact_any(self, parts: np.ndarray, arm2link: np.ndarray, turn: np.ndarray | None, group: np.ndarray,
+                        margin_m: float = 0.0) -> tuple[np.ndarray, int]:
+        """``box_contact(parts, placements(parts, arm2link, turn), margin_m, group)``, the same answers
+        from the same coal queries, with the parts placed only when they are queried.
+
+        The groups' items are taken in rounds -- every group's first item, then the second item
+        of the groups none of whose items touched so far, ... -- so each group's items are still
+        tried in their order until one touches, and the items never tried (most: a part the
+        proxies flag against the box usually touches it) are never placed.
+
+        Returns
+        -------
+        touch : ndarray of bool, shape (k,)
+        n_queries : int
+        """
+        parts, group = np.asarray(parts, dtype=int), np.asarray(group)
+        k = len(parts)
+        out = np.zeros(k, dtype=bool)
+        if k == 0:
+            return out, 0
+        order = np.argsort(group, kind="stable")
+        g = group[order]
+        start = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+        end = np.r_[start[1:], k]
+        pos = start.copy()
+        open_ = np.ones(len(start), dtype=bool)
+        n = 0
+        while True:
+            act = np.flatnonzero(open_ & (pos < end))
+            if len(act) == 0:
+                break
+            e = order[pos[act]]
+            touch, m = self.box_contact(parts[e], self.placements(parts[e], arm2link[e],
+                                                                   None if turn is None else turn[e]), margin_m)
+            n += m
+            out[e[touch]] = True
+            open_[act[touch]] = False
+            pos[act] += 1
+        return out, n
 
     # ------------------------------------------------------------------ settling proxy flags
     def settle_moving(self, caps: CapsuleSet, arm2link: np.ndarray, A: np.ndarray, B: np.ndarray,

@@ -420,6 +420,15 @@ class CapsuleSet:
                                      margin_m, obb=flat, half=np.broadcast_to(self.obb_h[k], shape + (3,)).reshape(-1, 3))
         return np.any(each.reshape(shape), axis=-1)
 
+    def in_box_frame(self, P: np.ndarray) -> np.ndarray:
+        """Arm-frame points (p, 3) in the base box's frame."""
+        return (P - self.arm2box[:3, 3]) @ self.arm2box[:3, :3]
+
+    def box_slab_hits(self, A: np.ndarray, B: np.ndarray, radius: np.ndarray, margin_m: float = 0.0) -> np.ndarray:
+        """The first, cheap test of :meth:`box_contact_each` alone (segments against the box grown by
+        ``radius + margin_m``): a capsule it clears does not touch the box. (p, 3) x 2, (p,) -> (p,) bool."""
+        return segment_hits_expanded_box(self.in_box_frame(A), self.in_box_frame(B), self.box_half, radius + margin_m)
+
     def box_contact_each(self, A: np.ndarray, B: np.ndarray, radius: np.ndarray, margin_m: float = 0.0,
                          group: np.ndarray | None = None, obb: tuple[np.ndarray, np.ndarray] | None = None,
                          half: np.ndarray | None = None) -> np.ndarray:
@@ -444,9 +453,8 @@ class CapsuleSet:
         """
         from armstone.robot.distance import point_box_distance
 
-        Rt, t = self.arm2box[:3, :3].T, self.arm2box[:3, 3]
-        a = (A - t) @ Rt.T
-        b = (B - t) @ Rt.T
+        t = self.arm2box[:3, 3]
+        a, b = self.in_box_frame(A), self.in_box_frame(B)
         r = radius + margin_m
         cand = segment_hits_expanded_box(a, b, self.box_half, r)
         touch = np.zeros(cand.shape, dtype=bool)

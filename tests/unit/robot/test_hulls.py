@@ -84,3 +84,23 @@ def test_unique_rows_sorts_and_drops_repeats():
     got = unique_rows(np.array([3, 1, 3, 1]), np.array([2, 5, 2, 4]))
     assert got.tolist() == [[1, 4], [1, 5], [3, 2]]
     assert unique_rows(np.zeros(0, int), np.zeros(0, int)).shape == (0, 2)
+
+
+def test_box_contact_any_asks_what_box_contact_asks_and_answers_the_same(model, sets):
+    """The rounds of box_contact_any make box_contact's queries (each group's parts in order until
+    one touches) and give its answers, placing only the parts they query."""
+    kin, caps, hulls = sets
+    rng = np.random.default_rng(3)
+    q = _configurations(model, kin, rng)[:400]
+    links = kin.fk_links(q)
+    moving = np.flatnonzero(hulls.frame >= 0)
+    items = np.repeat(np.arange(len(q)), 4)
+    parts = rng.choice(moving, len(items))
+    turn = rng.uniform(-np.pi, np.pi, len(q))[items]
+    order = rng.permutation(len(items))  # groups need not be contiguous
+    items, parts, turn = items[order], parts[order], turn[order]
+    ref, n_ref = hulls.box_contact(parts, hulls.placements(parts, links[items], turn), group=items)
+    got, n_got = hulls.box_contact_any(parts, links[items], turn, items)
+    assert np.array_equal(got, ref)
+    assert n_got == n_ref
+    assert 0 < ref.sum() < len(np.unique(items))  # some configurations touch the box, some do not
