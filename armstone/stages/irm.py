@@ -76,7 +76,9 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     plan = plan_build(model, settings)
     a = c.agreement
     # the agreement's IK needs the robot only: its tasks run in the same pool after the map's
-    # chunks, filling the cores the last chunks leave idle
+    # chunks, filling the cores the last chunks leave idle. Not before them: a worker that has
+    # loaded placo's robot computes a slightly different map afterwards (measured: one voxel of
+    # the 'all' set, RI 0.469 -> 0.438, when the IK tasks ran first; cause not found)
     check = None
     if a.n_points > 0:
         check = plan_agreement(robot_json, plan.reach_m, n_points=a.n_points, seed=a.seed, ri_bound=a.ri_bound,
