@@ -271,6 +271,15 @@ def call_task(task: tuple[Callable[[Any], Any], Any]) -> Any:
     return fn(arg)
 
 
+def warm_up(urdf_path: str) -> None:
+    """Worker: import what the chunks need and load the URDF's convex parts (cached per process),
+    so that a pool started with these tasks does so while the parent plans the build."""
+    import armstone.reach.layers  # noqa: F401
+    from armstone.robot.hulls import _coal_parts
+
+    _coal_parts(str(urdf_path))
+
+
 def plan_build(model: RobotModel, settings: MapSettings) -> BuildPlan:
     """The serial part of :func:`build_reachability_map` before the chunks: checks, grid, forward
     samples and their KD tree, the random seeds; the chunks' tasks seed their IK themselves.

@@ -65,7 +65,7 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     import numpy as np
 
     from armstone.reach.agreement import plan_agreement
-    from armstone.reach.build import call_task, plan_build
+    from armstone.reach.build import call_task, plan_build, warm_up
     from armstone.robot.model import RobotModel
     from armstone.viz.reach_plot import plot_arm_plane, plot_horizontal_slices
 
@@ -73,7 +73,11 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
     robot_json = ctx.input("robot").checked_dir() / RobotModel.FILE
     model = RobotModel.load(robot_json)
     settings = settings_from(MapSettings, c)
+    # start the pool's workers (imports, coal's parts) while this process plans the map
+    warm = ctx.map(call_task, [(warm_up, str(model.urdf_path))] * max(ctx.workers, 1)) if ctx.workers > 1 else []
     plan = plan_build(model, settings)
+    for _ in warm:
+        pass
     a = c.agreement
     # the agreement's IK needs the robot only: its tasks run in the same pool after the map's
     # chunks, filling the cores the last chunks leave idle. Not before them: a worker that has

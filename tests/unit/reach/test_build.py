@@ -135,6 +135,22 @@ def test_same_settings_same_map_whatever_the_chunking(model, small_map):
         assert 0 < small_map.stats[f"{which}.n_solved"] <= small_map.stats[f"{which}.n_targets"]
 
 
+def test_planned_tasks_run_in_any_order_give_the_same_map(model, small_map):
+    """The build's tasks draw their own seeds and share no state: run last first (one process,
+    after the coal parts are loaded by a warm-up task), they give the map of a plain build."""
+    from armstone.reach.build import call_task, plan_build, warm_up
+
+    plan = plan_build(model, MapSettings(**SMALL))
+    assert len(plan.tasks) == SMALL["chunks"]
+    call_task((warm_up, str(model.urdf_path)))
+    done = {i: call_task(plan.tasks[i]) for i in reversed(range(len(plan.tasks)))}
+    rm = plan.finish(done[i] for i in range(len(plan.tasks)))
+    assert rm.ri.keys() == small_map.ri.keys()
+    for which in rm.ri:
+        assert np.array_equal(rm.ri[which], small_map.ri[which])
+    assert rm.stats == small_map.stats
+
+
 def test_exact_contacts_only_add_reach_the_proxies_denied(model, small_map):
     """The proxies are conservative, so settling their contacts exactly clears false ones: RI may
     rise, where the proxies alone saw a contact that the hulls do not have."""
