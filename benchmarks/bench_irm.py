@@ -8,7 +8,9 @@ and coverage; the time of one vectorised lookup of 10,000 base poses (median of 
 scalar lookup; the agreement of "RI >= 0.4" with direct placo IK on --points random print points
 for each point-sampler seed of --seeds (the IK settings are the irm stage's defaults,
 ``AgreementConfig``). Targets: build < 60 s on 2 cores, lookup of 10k poses < 5 ms, agreement
->= 95 %. The machine's load average is printed too: on a shared machine the times are noisy.
+>= 95 %. The machine's load average is printed too: on a shared machine the times are noisy, so
+the build's CPU time (the chunks' in the workers plus the parent's) is printed beside its wall.
+The whole irm stage as the pipeline runs it, against another revision: benchmarks/bench_irm_stage.py.
 """
 
 from __future__ import annotations
@@ -24,6 +26,14 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = ROOT / "tests" / "data" / "armstone_robot" / "robot.json"
+
+
+def _timed(task):
+    """Worker: ``fn(arg)`` and the CPU time it took in this process."""
+    fn, arg = task
+    c0 = time.process_time()
+    out = fn(arg)
+    return out, time.process_time() - c0
 
 
 def main() -> None:
@@ -52,14 +62,24 @@ def main() -> None:
     rm = None
     with ProcessPoolExecutor(args.workers) as pool:
         for k in range(args.runs):
+            chunk_cpu: list[float] = []
+
+            def map_fn(fn, items):
+                for out, c in pool.map(_timed, [(fn, x) for x in items]):
+                    chunk_cpu.append(c)
+                    yield out
+
             c0 = time.process_time()
-            rm = build_reachability_map(model, settings, map_fn=pool.map)
+            rm = build_reachability_map(model, settings, map_fn=map_fn)
             times.append(rm.build_time_s)
-            cpu.append(time.process_time() - c0)
-            print(f"  build {k + 1}: {rm.build_time_s:.1f} s wall (load {os.getloadavg()[0]:.2f})")
+            parent = time.process_time() - c0
+            cpu.append(parent + sum(chunk_cpu))
+            print(f"  build {k + 1}: {rm.build_time_s:.1f} s wall, {cpu[-1]:.1f} s CPU (parent {parent:.1f}, "
+                  f"{len(chunk_cpu)} chunks {min(chunk_cpu):.1f}-{max(chunk_cpu):.1f} s) (load {os.getloadavg()[0]:.2f})")
         s = rm.stats
         print(f"build time, {args.resolution * 100:g} cm, {args.workers} workers: median {statistics.median(times):.1f} s "
-              f"(min {min(times):.1f}, max {max(times):.1f}; parent process CPU {statistics.median(cpu):.1f} s)")
+              f"wall (min {min(times):.1f}, max {max(times):.1f}), CPU {statistics.median(cpu):.1f} s "
+              f"(the chunks' in the workers plus the parent's)")
         print(f"voxels {s['voxels']:.0f}; orientations a voxel: all {s['all.orientations_per_voxel']:.0f}, "
               f"print {s['print.orientations_per_voxel']:.0f}; fraction RI > 0: all {s['all.fraction_ri_positive']:.3f}, "
               f"print {s['print.fraction_ri_positive']:.3f}; IK problems {s['all.n_ik'] + s['print.n_ik']:.0f}; "
