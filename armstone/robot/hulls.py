@@ -225,14 +225,15 @@ class HullSet:
         part_a, part_b = np.asarray(part_a, dtype=int), np.asarray(part_b, dtype=int)
         swap = (~self.first[part_a, part_b]).tolist()
         ia, ib = part_a.tolist(), part_b.tolist()
-        Ra, pa = np.ascontiguousarray(arm2a[:, :3, :3]), np.ascontiguousarray(arm2a[:, :3, 3])
+        # rows split up front (a list's rows reach coal faster than an array's, ~0.7 us a query)
+        Ra, pa = list(np.ascontiguousarray(arm2a[:, :3, :3])), list(np.ascontiguousarray(arm2a[:, :3, 3]))
         tf_a, tf_b = coal.Transform3s(), coal.Transform3s()
         fixed_b = np.ndim(arm2b) == 2
         if fixed_b:
             tf_b.setRotation(np.ascontiguousarray(arm2b[:3, :3]))
             tf_b.setTranslation(np.ascontiguousarray(arm2b[:3, 3]))
         else:
-            Rb, pb = np.ascontiguousarray(arm2b[:, :3, :3]), np.ascontiguousarray(arm2b[:, :3, 3])
+            Rb, pb = list(np.ascontiguousarray(arm2b[:, :3, :3])), list(np.ascontiguousarray(arm2b[:, :3, 3]))
         out = np.zeros(len(part_a), dtype=bool)
         done: set[int] = set()
         gs = group.tolist() if group is not None else None
