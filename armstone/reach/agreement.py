@@ -141,8 +141,4 @@ def ik_agreement(
     """
     plan = plan_agreement(robot_json, float(rm.stats.get("reach_bound_m", 0.9)), n_points=n_points, seed=seed,
                           ri_bound=ri_bound, z_range_m=z_range_m, ik_kwargs=ik_kwargs, chunks=chunks)
-    return plan.finish(rm, map_fn(_ik_task, [arg for _, arg in plan.tasks]))
-
-
-def _ik_task(args: tuple[str, np.ndarray, dict]) -> np.ndarray:
-    return _ik_chunk(args)
+    return plan.finish(rm, map_fn(_ik_chunk, [arg for _, arg in plan.tasks]))
