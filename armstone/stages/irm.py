@@ -94,6 +94,13 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
         rm = plan.finish(islice(results, len(plan.tasks)), progress=bar.update)
     metrics = {k: float(v) for k, v in rm.stats.items()}
     ctx.timings["build_time_s"] = float(rm.build_time_s or 0.0)  # wall-clock: apart from the results
+    # the figures need the grids only: drawn here while the workers run the agreement's IK
+    fp = model.footprint_corners_xy()
+    for which in ("print", "all"):
+        plot_horizontal_slices(rm, list(c.slice_heights_m), ctx.out.path(f"ri_{which}_slices.png"), which=which,
+                               footprint_xy=fp, ri_bound=a.ri_bound)
+    plot_arm_plane(rm, ctx.out.path("ri_arm_plane.png"), footprint_height_m=float(model.base_size_m[2]),
+                   base_length_m=float(model.base_size_m[0]))
     if check is not None:
         with ctx.progress.task("IK agreement", total=1, unit="check") as bar:
             res = check.finish(rm, results)
@@ -104,12 +111,6 @@ def run(ctx: StageContext[IrmConfig]) -> dict[str, float]:
                 metrics[f"agreement.{k}" if k != "agreement" else "agreement"] = float(v)
         rm.stats.update({"agreement": res["agreement"], "agreement_any": res["agreement_any"]})
     rm.save_dir(ctx.out.dir)
-    fp = model.footprint_corners_xy()
-    for which in ("print", "all"):
-        plot_horizontal_slices(rm, list(c.slice_heights_m), ctx.out.path(f"ri_{which}_slices.png"), which=which,
-                               footprint_xy=fp, ri_bound=a.ri_bound)
-    plot_arm_plane(rm, ctx.out.path("ri_arm_plane.png"), footprint_height_m=float(model.base_size_m[2]),
-                   base_length_m=float(model.base_size_m[0]))
     return metrics
 
 
