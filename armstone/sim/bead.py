@@ -14,10 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from armstone.io.artifact_files import LayerFile, open_npz, save_npz_lzma
+from armstone.io.artifact_files import LayerFile, open_npz, save_npz_deflate
+from armstone.io.byte_planes import from_byte_planes, to_byte_planes
 from armstone.sim.trace import SimTrace
 
-FORMAT = "armstone.sim.bead/1"
+FORMAT = "armstone.sim.bead/2"
+_FORMAT_V1 = "armstone.sim.bead/1"  # plain columns, LZMA members (simulate version 13)
+#: bead/2's members that hold byte planes (armstone.io.byte_planes), with their trailing shape.
+_PLANES = {"t_s": (), "xyz_m": (3,), "s_m": ()}
 
 
 @dataclass
@@ -74,21 +78,26 @@ class DepositedBead(LayerFile):
         return self.layer, self.xyz_m, self.s_m, self.extruding
 
     def save(self, path: str | Path) -> Path:
-        """Write ``bead.npz`` with LZMA members, the positions column by column
-        (:func:`armstone.io.artifact_files.save_npz_lzma`; a bowtie layer's 3.55 MB deflated become 2.11 MB,
-        for 3.5 s of CPU; deflated at level 1 column by column 3.31 MB in 0.13 s, benchmarks/bench_trace_io.py)."""
+        """Write ``bead.npz``: the float columns as byte planes (:mod:`armstone.io.byte_planes`),
+        deflated at level 1 (a bowtie layer's bead 1.92 MB in 0.06 s of CPU, against 2.12 MB in
+        3.9 s as LZMA of the plain columns, the format before); ``extruding`` plain."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {"format": np.asarray(FORMAT), "layer": np.asarray(self.layer, dtype=np.int64)}
+        arrays |= {f"{name}.planes": to_byte_planes(getattr(self, name)) for name in _PLANES}
+        arrays["extruding"] = self.extruding
         with path.open("wb") as f:
-            save_npz_lzma(f, {"format": np.asarray(FORMAT), "layer": np.asarray(self.layer, dtype=np.int64),
-                              "t_s": self.t_s, "xyz_m": self.xyz_m, "s_m": self.s_m, "extruding": self.extruding})
+            save_npz_deflate(f, arrays, level=1)
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> DepositedBead:
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save` (or by simulate version 13's, ``bead/1``)."""
         with open_npz(Path(path), cls.WHAT) as d:
             fmt = str(d["format"]) if "format" in d.files else None
+            if fmt == _FORMAT_V1:
+                return cls(int(d["layer"]), d["t_s"], d["xyz_m"], d["s_m"], d["extruding"])
             if fmt != FORMAT:
                 raise ValueError(f"{path}: expected format {FORMAT!r}, got {fmt!r}")
-            return cls(int(d["layer"]), d["t_s"], d["xyz_m"], d["s_m"], d["extruding"])
+            cols = {name: from_byte_planes(d[f"{name}.planes"], np.float64, tail) for name, tail in _PLANES.items()}
+            return cls(int(d["layer"]), cols["t_s"], cols["xyz_m"], cols["s_m"], d["extruding"])

@@ -69,3 +69,27 @@ def test_prefiltered_counts_equal_brute_force_on_random_poses():
         want = int(np.count_nonzero((np.abs(lx) <= hx) & (np.abs(ly) <= hy) & (order < now[i])))
         assert got[i] == want
     assert (got > 0).sum() > 20 and (got == 0).sum() > 20
+
+
+def test_the_bead_is_stored_as_byte_planes_and_read_back_bit_for_bit(tmp_path):
+    import zipfile
+
+    from armstone.io.artifact_files import save_npz_lzma
+
+    rng = np.random.default_rng(3)
+    n = 500
+    xyz = np.cumsum(rng.normal(scale=1e-4, size=(n, 3)), axis=0) + [1.0, -2.0, 0.016]
+    xyz[7] = [-0.0, np.nan, np.inf]  # every bit pattern comes back
+    b = DepositedBead(2, np.arange(n) * 0.01 + 3.0, xyz, np.linspace(0, 0.4, n), rng.random(n) < 0.8)
+    back = DepositedBead.load(b.save(tmp_path / "bead.npz"))
+    for name in ("t_s", "xyz_m", "s_m", "extruding"):
+        assert getattr(back, name).tobytes() == getattr(b, name).tobytes(), name
+    assert back.layer == 2
+    with zipfile.ZipFile(tmp_path / "bead.npz") as z:  # a plain .npz, deflated
+        assert {i.compress_type for i in z.infolist()} == {zipfile.ZIP_DEFLATED}
+    # simulate version 13's bead (plain LZMA columns) still reads
+    with (tmp_path / "v1.npz").open("wb") as f:
+        save_npz_lzma(f, {"format": np.asarray("armstone.sim.bead/1"), "layer": np.asarray(2), "t_s": b.t_s,
+                          "xyz_m": b.xyz_m, "s_m": b.s_m, "extruding": b.extruding})
+    old = DepositedBead.load(tmp_path / "v1.npz")
+    assert old.xyz_m.tobytes() == b.xyz_m.tobytes() and old.extruding.tolist() == b.extruding.tolist()
