@@ -57,9 +57,10 @@ class DelayPredictor:
         # one array the kernels of armstone.control.delay_kernels read and write (the Python paths
         # read its rows as they would the lists, to the same doubles).
         self.compiled = bool(compiled)
-        self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]
         self._kernels = None
-        if self.compiled:
+        if not self.compiled:
+            self._rows = [[0.0] * self.nu for _ in range(HISTORY_TICKS)]
+        else:
             import armstone.control.delay_kernels as kernels
 
             kernels.warm_up()  # compile or load now, not in the loop
@@ -134,8 +135,9 @@ class DelayPredictor:
         return u if isinstance(u, list) else np.asarray(u, dtype=np.float64).tolist()
 
     def _compiled_plan(self, policy: DelayCompensatedPolicy | None) -> tuple | None:
-        """The kernels' arguments of ``policy``'s plan (its solved arrays), or None when the
-        compiled path cannot take it (no kernels here, or a policy without the compiled evaluation)."""
+        """The kernels' arguments of ``policy``'s plan (its solved arrays; ``()`` for no policy, whose
+        plan is zero), or None when the compiled path cannot take it (no kernels here, or a policy
+        without the compiled evaluation)."""
         if not self.compiled:
             return None
         if policy is None:

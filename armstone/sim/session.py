@@ -143,30 +143,13 @@ def write_layer_files(
     """Write the layer's files (the trace's wall-clock fields to ``timings_path``); return how
     long each took (``write_*_s``, wall seconds). The log starts at ``start_ns`` on the run's
     timeline and draws ``robot`` (its URDF, link frames and visuals) when given."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    timings: dict[str, float] = {}
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="bead-writer") as pool:
-        # The bead's LZMA lets go of the GIL: it compresses beside the trace, the log and the CSV.
-        bead_write = pool.submit(_write_bead, trace, bead_path)
-        timings.update(_write_trace_log_csv(trace, ref, trace_path, timings_path, log_path, commands_path, rates,
-                                            earlier, base_size_m, bead_width_m, start_ns, robot))
-        timings["write_bead_s"] = bead_write.result()
-    return timings
-
-
-def _write_bead(trace: SimTrace, bead_path: Path) -> float:
-    t0 = time.perf_counter()
-    DepositedBead.from_trace(trace).save(bead_path)
-    return time.perf_counter() - t0
-
-
-def _write_trace_log_csv(trace, ref, trace_path, timings_path, log_path, commands_path, rates, earlier, base_size_m,
-                         bead_width_m, start_ns, robot) -> dict[str, float]:
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     trace.save(trace_path, timings_path)
     timings["write_trace_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    DepositedBead.from_trace(trace).save(bead_path)
+    timings["write_bead_s"] = time.perf_counter() - t0
     if log_path is not None:
         t0 = time.perf_counter()
         # The log shows what trace.npz holds (float32 poses): the doubles' zero low bits compress,

@@ -262,6 +262,8 @@ def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int =
 def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
                 robot) -> tuple[dict[str, float], dict[str, float]]:
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
+    from concurrent.futures import ThreadPoolExecutor
+
     from armstone.sim.bead import DepositedBead
     from armstone.sim.layer_log import LogRates
     from armstone.sim.layer_run import finish_results, layer_measures
@@ -271,11 +273,10 @@ def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, sta
     lg = cfg.log
     rates = LogRates(lg.transform_rate_hz, lg.plot_rate_hz, lg.scene_rate_hz, lg.scene_point_spacing_m, lg.compression,
                      lg.state_rate_hz)
-    from concurrent.futures import ThreadPoolExecutor
-
     extruder = settings_from(ExtruderSettings, cfg.extruder)
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="layer-files") as pool:
-        # The files on a thread, the metrics here: the clearance's k-d tree queries let go of the GIL.
+        # The files on a thread (their deflate lets go of the GIL), the metrics here (so do the
+        # clearance's k-d tree queries).
         files = pool.submit(
             write_layer_files, trace, ref, trace_path=unit.path(SimTrace.FILE), bead_path=unit.path(DepositedBead.FILE),
             log_path=unit.path("log.mcap") if lg.mcap else None,
