@@ -79,9 +79,16 @@ def _collector_paused() -> Iterator[None]:
     try:
         yield
     finally:
-        gc.freeze()
+        if _FREEZE_AFTER_LOAD:
+            gc.freeze()
         if was_on:
             gc.enable()
+
+
+#: Freeze what loading made (:func:`_collector_paused`) only in a process that is the command
+#: itself (:func:`main` from the command line): a caller that runs the CLI in its own process (a
+#: test suite, a notebook) keeps its collector's sight of everything it made before and after.
+_FREEZE_AFTER_LOAD = False
 
 
 @app.callback(invoke_without_command=True)
@@ -478,7 +485,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: returns the exit code (and ``sys.exit``s with it when run as a script)."""
     from armstone.pipeline.errors import ConfigError, MetricRegression, StageFailed, StoreError
 
+    global _FREEZE_AFTER_LOAD
     code = 0
+    if argv is None:  # the command line's own process
+        _FREEZE_AFTER_LOAD = True
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) >= 2 and args[0] == "sweep" and args[1] not in ("run", "status", "--help", "-h"):
         args.insert(1, "run")  # `armstone sweep PIPELINE --axis ...` is `armstone sweep run ...`

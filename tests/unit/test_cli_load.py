@@ -1,6 +1,7 @@
-"""The command line resolves a pipeline with the cycle collector paused, then moves what it made
-out of the collector's sight (``armstone.cli._collector_paused``): the collector must be on again
-before any stage runs, and off again only if it was off."""
+"""The command line resolves a pipeline with the cycle collector paused, then, in the command's own
+process, moves what it made out of the collector's sight (``armstone.cli._collector_paused``): the
+collector must be on again before any stage runs, off again only if it was off, and a caller that
+runs the CLI in its own process (``main(argv)``) keeps everything in the collector's sight."""
 
 from __future__ import annotations
 
@@ -11,11 +12,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1].parent
 
 
-def _after_load(prelude: str) -> list[str]:
+def _after_load(prelude: str, command_process: bool = True) -> list[str]:
     code = (
         "import gc\n"
         f"{prelude}\n"
         "from armstone import cli\n"
+        f"cli._FREEZE_AFTER_LOAD = {command_process}\n"
         "p = cli._load('smoke', [])\n"
         "print(len(p.stages), gc.isenabled(), gc.get_freeze_count() > 0)\n"
     )
@@ -29,3 +31,15 @@ def test_the_collector_is_on_again_after_loading_and_the_configs_are_frozen():
 
 def test_a_collector_turned_off_stays_off():
     assert _after_load("gc.disable()") == ["9", "False", "True"]
+
+
+def test_a_caller_running_the_cli_in_its_own_process_keeps_its_collector():
+    assert _after_load("", command_process=False) == ["9", "True", "False"]
+
+
+def test_only_the_command_lines_own_entry_freezes():
+    code = ("import sys\nfrom armstone import cli\ncli.main(['stages'])\nprint('FREEZE', cli._FREEZE_AFTER_LOAD)\n"
+            "sys.argv = ['armstone', 'stages']\ntry:\n    cli.main()\nexcept SystemExit:\n    pass\n"
+            "print('FREEZE', cli._FREEZE_AFTER_LOAD)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    assert [ln.split()[1] for ln in out.splitlines() if ln.startswith("FREEZE ")] == ["False", "True"]
