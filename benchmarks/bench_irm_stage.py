@@ -6,7 +6,7 @@
 
 Each repeat runs ``armstone pipeline run PIPELINE --only irm --force irm --workers WORKERS`` with this
 checkout's code and, with ``--vs REV``, with that revision's ``armstone`` package (``git archive`` into
-a temporary folder put first on the path, as benchmarks/bench_layer_cpu.py does), one after the other,
+a temporary folder put first on the path: benchmarks/other_revision.py), one after the other,
 so a drift of the shared machine's speed touches both alike; both on copies of the store. Per run:
 wall (the run's own), CPU (user + sys of the run and its pool workers, ``RUSAGE_CHILDREN``), the
 stage's ``build_time_s`` (the map alone, wall) and its agreement figure. It prints their medians, the
@@ -22,12 +22,13 @@ import resource
 import shutil
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from other_revision import armstone_command, extract_revision  # beside this file: run as a script
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,11 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _run(pipeline: str, workers: int, store: Path, runs: Path, code: Path | None) -> dict[str, float]:
     argv = ["armstone", "pipeline", "run", pipeline, "--only", "irm", "--force", "irm", "--workers", str(workers),
             "--quiet", "--store", str(store), "--runs-dir", str(runs)]
-    # The other revision's package first on the path, ahead of the editable install's finder.
-    boot = (f"import runpy, sys; sys.meta_path[:] = [f for f in sys.meta_path if not "
-            f"getattr(f, '__module__', '').startswith('__editable__')]; sys.path.insert(0, {str(code)!r}); "
-            f"sys.argv = {argv!r}; runpy.run_module('armstone', run_name='__main__', alter_sys=True)")
-    cmd = [sys.executable, "-m", "armstone", *argv[1:]] if code is None else [sys.executable, "-c", boot]
+    cmd = armstone_command(argv, code)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
@@ -73,10 +70,7 @@ def main() -> None:
         d = Path(d)
         code = None
         if args.vs is not None:
-            code = d / "vs"
-            code.mkdir()
-            archive = subprocess.run(["git", "archive", args.vs, "armstone"], cwd=ROOT, capture_output=True, check=True)
-            subprocess.run(["tar", "-x", "-C", str(code)], input=archive.stdout, check=True)
+            code = extract_revision(args.vs, d / "vs")
         labels = {"this": None} if code is None else {"this": None, args.vs: code}
         stores = {}
         for label in labels:

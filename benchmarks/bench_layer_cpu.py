@@ -23,9 +23,10 @@ import os
 import shutil
 import statistics
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
+
+from other_revision import armstone_command, extract_revision  # beside this file: run as a script
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,11 +35,7 @@ def _run(pipeline: str, layer: int, store: Path, runs: Path, code: Path | None) 
     shutil.rmtree(store / "memo", ignore_errors=True)
     argv = ["armstone", "pipeline", "run", pipeline, "--only", "simulate", "--force", "simulate", "--set",
             f"simulate.layers=[{layer}]", "--workers", "1", "--quiet", "--store", str(store), "--runs-dir", str(runs)]
-    # The other revision's package first on the path, ahead of the editable install's finder.
-    boot = (f"import runpy, sys; sys.meta_path[:] = [f for f in sys.meta_path if not "
-            f"getattr(f, '__module__', '').startswith('__editable__')]; sys.path.insert(0, {str(code)!r}); "
-            f"sys.argv = {argv!r}; runpy.run_module('armstone', run_name='__main__', alter_sys=True)")
-    cmd = [sys.executable, "-m", "armstone", *argv[1:]] if code is None else [sys.executable, "-c", boot]
+    cmd = armstone_command(argv, code)
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f"simulate failed ({r.returncode}):\n{r.stderr[-3000:]}")
@@ -61,10 +58,7 @@ def main() -> None:
         shutil.copytree(args.store, store, ignore=shutil.ignore_patterns("memo", "tmp", "trash", "locks"))
         code = None
         if args.vs is not None:
-            code = d / "vs"
-            code.mkdir()
-            archive = subprocess.run(["git", "archive", args.vs, "armstone"], cwd=ROOT, capture_output=True, check=True)
-            subprocess.run(["tar", "-x", "-C", str(code)], input=archive.stdout, check=True)
+            code = extract_revision(args.vs, d / "vs")
         labels = {"this": None} if code is None else {"this": None, args.vs: code}
         rows: dict[str, list[dict[str, float]]] = {k: [] for k in labels}
         for i in range(args.repeat + (1 if code is not None else 0)):
