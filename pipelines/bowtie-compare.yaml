@@ -10,7 +10,7 @@ stages:
     config: tasks/bowtie.yaml
   robot:
     uses: robot
-    config: configs/robot/armstone.yaml
+    config: configs/robot/armstone-legacy.yaml
   irm:
     uses: irm
     inputs: {robot: robot}

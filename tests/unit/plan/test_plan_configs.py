@@ -134,5 +134,6 @@ def test_the_paper_preset_carries_the_authors_numbers():
     r = RegionsConfig.model_validate(load("regions-paper.yaml"))
     assert r.shape == "symmetric" and r.ri_bound == 0.3 and r.cap_m == 0.225
     pipe = yaml.safe_load((ROOT / "pipelines" / "bowtie-paper.yaml").read_text())
-    assert pipe["stages"]["plan"]["config"] == "configs/tcpp/paper.yaml"
-    assert {"include": "configs/mpc/paper.yaml", "at": "mpc"} in pipe["stages"]["simulate"]["config"]
+    assert pipe["stages"]["plan-paper"]["config"] == "configs/tcpp/paper.yaml"
+    assert {"include": "configs/mpc/paper.yaml", "at": "mpc"} in pipe["stages"]["sim-paper"]["config"]
+    assert {"include": "configs/mpc/paper.yaml", "at": "mpc"} not in pipe["stages"]["sim-default"]["config"]
