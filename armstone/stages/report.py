@@ -60,7 +60,8 @@ def build_runs(evaluations, simulations) -> list:
     """One :class:`~armstone.viz.report_data.RunView` per (mode, localisation, variant, task), in paper order.
 
     The variant is what the simulations' configs say beyond mode and localisation (the print clearance
-    on or off, the extruder's flow, the retiming: :mod:`armstone.viz.run_variants`), named in the label
+    on or off, the extruder's flow, the retiming, Eq. 8's region form, the seed:
+    :mod:`armstone.viz.run_variants`), named in the label
     where the runs differ in it or it is not the default. Evaluations sharing mode, localisation,
     variant and task on disjoint layers join; overlapping ones stay apart and get their evaluation's
     short key in the label.
@@ -170,7 +171,7 @@ def run(ctx: StageContext[ReportConfig]) -> dict[str, float]:
 
 STAGE = StageDef(
     name="report",
-    version="7",  # 7: run labels name the print clearance, the extruder's flow and the retiming where runs differ in them (issue 17); 6: clearance to the print section, penetration anomalies, bead width (issue 17); 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
+    version="8",  # 8: run labels also name Eq. 8's region form and the seed where runs differ in them (issue 13); 7: run labels name the print clearance, the extruder's flow and the retiming where runs differ in them (issue 17); 6: clearance to the print section, penetration anomalies, bead width (issue 17); 5: the faults table (issue 18); 4: anomalies list, planning figure on log panels, 3D view of the bead (issue 19)
     config=ReportConfig,
     run=run,
     inputs={

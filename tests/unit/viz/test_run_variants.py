@@ -1,4 +1,5 @@
-"""A report's run labels name the print-aware options its simulations differ in (issue 17)."""
+"""A report's run labels name the print-aware options its simulations differ in (issue 17), Eq. 8's form
+and the seed (issue 13)."""
 
 from __future__ import annotations
 
@@ -18,8 +19,12 @@ def _cfg(clearance=None, flow=None, extruder=None, retime=None):
     return cfg
 
 
+def _no_seed(facets):
+    return {k: v for k, v in facets.items() if k != "seed"}
+
+
 def test_runs_at_the_defaults_add_nothing_and_a_missing_key_is_its_default():
-    assert run_facets({}) == run_facets(_cfg()) == default_facets()
+    assert _no_seed(run_facets({})) == _no_seed(run_facets(_cfg())) == default_facets()
     assert variant_labels([run_facets(_cfg()), run_facets({"mpc": {"mode": "barrier"}})]) == ["", ""]
 
 
@@ -36,3 +41,16 @@ def test_a_non_default_option_is_named_even_alone_and_an_unknown_run_gets_nothin
     assert variant_labels([run_facets(_cfg(extruder=False))]) == ["no extruder"]
     assert variant_labels([run_facets(_cfg(retime=0.01)), run_facets(_cfg(retime=0.05))]) == [
         "retimed 0.01 m/s^2", "retimed 0.05 m/s^2"]
+
+
+def test_the_seed_is_named_only_where_the_runs_differ_in_it():
+    same = [run_facets({**_cfg(), "seed": 3}), run_facets({"mpc": {"mode": "quadratic"}, "seed": 3})]
+    assert variant_labels(same) == ["", ""]
+    seeds = [run_facets({**_cfg(), "seed": s}) for s in (0, 1, 2)]
+    assert variant_labels(seeds) == ["seed 0", "seed 1", "seed 2"]
+
+
+def test_the_paper_presets_abs_region_form_is_named():
+    paper = {**_cfg(), "mpc": {"mode": "hybrid", "region_form": "abs"}}
+    assert variant_labels([run_facets(_cfg()), run_facets(paper)]) == ["Eq. 8 two-sided", "Eq. 8 abs"]
+    assert variant_labels([run_facets(paper)]) == ["Eq. 8 abs"]
