@@ -276,14 +276,50 @@ class FoxgloveLog:
             ch.close()
         self._channels.clear()
         if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+            writer, self._writer = self._writer, None
+            try:
+                writer.close()
+            except Exception as exc:  # foxglove raises its own error for a failed write, not OSError
+                full = disk_full_error(exc, self.path, _free_bytes(self.path.parent))
+                if full is None:
+                    raise
+                raise full from exc
 
     def __enter__(self) -> FoxgloveLog:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+#: Below this many free bytes, a failed MCAP write is taken for a full disk (the writer's chunks are
+#: 4 MiB; chosen here).
+DISK_FULL_BYTES = 8 * 1024 * 1024
+
+
+def _free_bytes(folder: Path) -> int:
+    import os
+
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return -1
+    return st.f_bavail * st.f_frsize
+
+
+def disk_full_error(exc: BaseException, path: Path | None, free_bytes: int) -> OSError | None:
+    """The ``OSError(ENOSPC)`` a failed MCAP write on a full disk stands for, or None.
+
+    The Foxglove SDK reports a write that ran out of space as ``FoxgloveError: MCAP error: I/O error
+    ...`` (a RuntimeError; its per-message errors name ``StorageFull`` on stderr), so the engine,
+    which tells a full disk from a stage's own failure by ``errno``, would blame the stage.
+    """
+    import errno
+
+    if "I/O error" not in str(exc) or not 0 <= free_bytes < DISK_FULL_BYTES:
+        return None
+    return OSError(errno.ENOSPC, f"no space left on the device writing the MCAP log ({free_bytes} bytes free)",
+                   str(path) if path is not None else None)
 
 
 def timestamp(t_ns: int) -> Any:

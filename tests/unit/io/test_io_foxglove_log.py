@@ -83,3 +83,19 @@ def test_file_has_official_schemas_and_the_same_bytes_twice(tmp_path, compressio
 def test_unknown_compression_is_refused(tmp_path):
     with pytest.raises(ValueError, match="compression"):
         FoxgloveLog(tmp_path / "x.mcap", compression="gzip")
+
+
+def test_a_failed_mcap_write_on_a_full_disk_is_reported_as_enospc(tmp_path):
+    """The SDK's own error for a write that ran out of space becomes the OSError the engine knows."""
+    import errno
+
+    from armstone.io.foxglove_log import DISK_FULL_BYTES, disk_full_error
+
+    sdk = RuntimeError("FoxgloveError: MCAP error: I/O error from writing, or reading a compression stream")
+    full = disk_full_error(sdk, tmp_path / "log.mcap", 1024)
+    assert isinstance(full, OSError) and full.errno == errno.ENOSPC
+    assert full.filename == str(tmp_path / "log.mcap")
+    # Space left, or another error: not a full disk, the original error stands.
+    assert disk_full_error(sdk, tmp_path / "log.mcap", DISK_FULL_BYTES) is None
+    assert disk_full_error(RuntimeError("FoxgloveError: channel closed"), tmp_path / "log.mcap", 0) is None
+    assert disk_full_error(sdk, tmp_path / "log.mcap", -1) is None  # free space unknown
