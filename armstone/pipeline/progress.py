@@ -14,6 +14,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from armstone.pipeline.plainout import plain_line, plain_stream, write_line
+
 _PLAIN_EVERY_S = 10.0
 
 
@@ -111,6 +113,7 @@ class Reporter:
         self.stream = stream or sys.stdout
         self._console: Any = None
         self._plain = plain
+        self._stream_plain: bool | None = None
         self.rich: Any = None
         self.logger = logging.getLogger("armstone.run")
         self.logger.setLevel(logging.INFO)
@@ -119,7 +122,8 @@ class Reporter:
 
     @property
     def console(self) -> Any:
-        """The rich console, made on first use: a quiet warm run never imports rich (84 ms)."""
+        """The rich console, made on first use: a warm run to a file or a pipe never imports rich
+        (:mod:`armstone.pipeline.plainout`)."""
         if self._console is None:
             from rich.console import Console
 
@@ -130,8 +134,24 @@ class Reporter:
     def plain(self) -> bool:
         """Plain lines instead of rich bars (not a terminal, unless the caller said)."""
         if self._plain is None:
-            self._plain = not self.console.is_terminal
+            self._plain = self._plain_stream or not self.console.is_terminal
         return self._plain
+
+    @property
+    def _plain_stream(self) -> bool:
+        if self._stream_plain is None:
+            self._stream_plain = plain_stream(self.stream)
+        return self._stream_plain
+
+    def _print(self, text: str, style: str | None = None) -> None:
+        """One line on the console: rich's bars' console while they show, else the stream itself
+        when rich would write the line unchanged, else rich's console."""
+        if self.rich is not None:
+            self.rich.console.print(text, style=style, markup=False)
+        elif self._plain_stream and plain_line(text):
+            write_line(self.stream, text)
+        else:
+            self.console.print(text, style=style, markup=False)
 
     # ---- log file -------------------------------------------------------------------
     def log_to(self, path: Path) -> None:
@@ -160,12 +180,8 @@ class Reporter:
     # ---- console --------------------------------------------------------------------
     def line(self, text: str) -> None:
         """A plain line on the console (and nothing in the log)."""
-        if self.quiet:
-            return
-        if self.rich is not None:
-            self.rich.console.print(text, markup=False)
-        else:
-            self.console.print(text, markup=False)
+        if not self.quiet:
+            self._print(text)
 
     def info(self, text: str) -> None:
         self.logger.info(text)
@@ -173,13 +189,11 @@ class Reporter:
 
     def warn(self, text: str) -> None:
         self.logger.warning(text)
-        out = self.rich.console if self.rich is not None else self.console
-        out.print(f"warning: {text}", style="yellow", markup=False)
+        self._print(f"warning: {text}", style="yellow")
 
     def error(self, text: str) -> None:
         self.logger.error(text)
-        out = self.rich.console if self.rich is not None else self.console
-        out.print(text, style="red", markup=False)
+        self._print(text, style="red")
 
     @contextlib.contextmanager
     def live(self) -> Iterator[None]:
@@ -223,7 +237,6 @@ class _ConsoleHandler(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         msg = f"    [{self.stage}] {record.getMessage()}"
         if record.levelno >= logging.WARNING:
-            out = self.reporter.rich.console if self.reporter.rich is not None else self.reporter.console
-            out.print(msg, style="yellow", markup=False)
+            self.reporter._print(msg, style="yellow")
         else:
             self.reporter.line(msg)
