@@ -10,6 +10,7 @@ error that names the units the key accepts. Fields annotated with these types sh
 
 from __future__ import annotations
 
+import inspect
 import math
 import re
 from dataclasses import dataclass
@@ -53,7 +54,13 @@ class Unit:
 
 
 def _quantity(unit: Unit) -> Any:
-    return Annotated[float, BeforeValidator(unit.parse), unit]
+    def parse(value: Any) -> float:
+        return unit.parse(value)
+
+    # pydantic reads a validator's signature (does it take ``info``?) for every field using it:
+    # once here instead of at each of the ~200 quantity fields the stage configs declare
+    parse.__signature__ = inspect.signature(parse)  # type: ignore[attr-defined]
+    return Annotated[float, BeforeValidator(parse), unit]
 
 
 _DEG = math.pi / 180.0
