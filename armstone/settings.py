@@ -12,6 +12,10 @@ and documentation (with the number's provenance), and the stage's config is deri
             check_settings(self)
 
 Only the standard library is imported here: the domain packages use it without the engine.
+
+A settings module writes its annotations as objects, not strings (no ``from __future__ import
+annotations``): the stage configs read them with ``typing.get_type_hints`` on every command, and a
+string costs a compile and an eval each (``tests/unit/test_registry_imports.py``).
 """
 
 from __future__ import annotations

@@ -3,8 +3,6 @@ robot's ROS stack; none in the paper's model); :meth:`DelaySettings.latency` tur
 plant ticks the controller and the simulation count (:class:`armstone.control.delay.LoopLatency`).
 The simulate stage's ``delay:`` block is derived from them (:mod:`armstone.settings`)."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass, field
 from typing import Literal
 

@@ -2,8 +2,6 @@
 (:func:`ticks_of`): plain numbers, apart from the compensation (:mod:`armstone.control.delay`) so the
 simulate stage's ``delay:`` config loads without it."""
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass
 

@@ -5,8 +5,6 @@ unit, bounds, provenance); the pipeline's ``mpc:`` block (``armstone.stages.mpc_
 from it.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, get_args
 
@@ -195,7 +193,7 @@ class MPCSettings:
             return tuple(float(w) for w in self.base_weights)
         return (DEFAULT_BASE_WEIGHT[self.mode],) * 3
 
-    def interval_lengths(self) -> np.ndarray:
+    def interval_lengths(self) -> "np.ndarray":
         """Lengths of the shooting intervals, s, shape (n_intervals,), summing to ``horizon_s``."""
         import numpy as np  # here, not at the top: the ``mpc:`` config loads without numpy (a warm no-op)
 

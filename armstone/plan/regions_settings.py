@@ -1,8 +1,6 @@
 """Settings of the feasible regions (paper Sec. IV-B b, Eq. 7), each documented with its source;
 the ``regions`` stage's config is derived from them (:mod:`armstone.settings`)."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import Literal
 

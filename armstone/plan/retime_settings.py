@@ -1,8 +1,6 @@
 """The print path's retiming (:class:`RetimeSettings`; the profile: :mod:`armstone.plan.retime`), apart
 from it so the simulate stage's ``retime:`` config loads without numpy."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 
 from armstone.settings import check_settings, setting

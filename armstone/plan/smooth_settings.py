@@ -1,8 +1,6 @@
 """The smooth stage's tunables (:class:`SmoothSettings`), apart from the smoothing so the stage's
 config loads without the planner's modules."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import Literal
 

@@ -4,8 +4,6 @@ Apart from :mod:`armstone.plan.tcpp` so that :mod:`armstone.plan.diagnose`, whic
 calls, can read them without importing the planner.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import Literal
 

@@ -1,8 +1,6 @@
 """The tcpp stage's ``transit`` tunables (:class:`TransitSettings`), apart from the transit planner so
 the stage's config loads without OMPL's side of the planner."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 
 from armstone.settings import check_settings, setting

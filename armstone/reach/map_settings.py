@@ -1,8 +1,6 @@
 """The irm stage's tunables (:class:`MapSettings`), apart from the map build so the stage's config loads
 without the kinematics."""
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass
 

@@ -1,8 +1,6 @@
 """The extruder model's settings (:class:`ExtruderSettings`; the model: :mod:`armstone.sim.extrusion`),
 apart from it so the simulate stage's ``extruder:`` config loads without numpy."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import Literal, get_args
 

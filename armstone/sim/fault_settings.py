@@ -6,8 +6,6 @@
 Apart from the modules that apply them so the simulate stage's ``faults:`` config loads without
 them, and without numpy (a warm no-op never imports it)."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import Literal
 

@@ -2,8 +2,6 @@
 source; the simulate stage's ``localisation:`` block is derived from them (:mod:`armstone.settings`)
 and :func:`armstone.sim.localisation.build_localisation` builds the source from them."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass, field
 from typing import Literal
 

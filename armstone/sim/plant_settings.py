@@ -6,8 +6,6 @@ Apart from the plant (:mod:`~armstone.sim.base_drive`, :mod:`~armstone.sim.arm_e
 :mod:`~armstone.sim.build`) so the simulate stage's config loads without it, and without numpy: a
 warm no-op never imports numpy (``armstone.pipeline.artifact``)."""
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -130,20 +128,20 @@ class ArmSag:
     def __post_init__(self) -> None:
         check_settings(self)
 
-    def _fraction(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[float, float, float]:
+    def _fraction(self, world2arm_xy: "np.ndarray", nozzle_xy: "np.ndarray") -> tuple[float, float, float]:
         dx, dy = float(nozzle_xy[0] - world2arm_xy[0]), float(nozzle_xy[1] - world2arm_xy[1])
         rho = math.hypot(dx, dy)
         frac = min(max((rho - self.near_m) / (self.far_m - self.near_m), 0.0), 1.0)
         return frac, dx, dy
 
-    def drop_m(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> float:
+    def drop_m(self, world2arm_xy: "np.ndarray", nozzle_xy: "np.ndarray") -> float:
         """Drop (a negative z offset), m, for the arm base at ``world2arm_xy`` (2,) and the nozzle
         at ``nozzle_xy`` (2,), both in the world."""
         if not self.enabled or self.max_drop_m == 0.0:
             return 0.0
         return -self.max_drop_m * self._fraction(world2arm_xy, nozzle_xy)[0]
 
-    def tilt(self, world2arm_xy: np.ndarray, nozzle_xy: np.ndarray) -> tuple[np.ndarray, float]:
+    def tilt(self, world2arm_xy: "np.ndarray", nozzle_xy: "np.ndarray") -> "tuple[np.ndarray, float]":
         """Axis (3,) and angle, rad, of the nozzle's tilt (a world-frame rotation); angle 0 when off."""
         import numpy as np  # here, not at the top: the ``errors.sag`` config loads without numpy
 
@@ -155,7 +153,7 @@ class ArmSag:
             return np.array([1.0, 0.0, 0.0]), 0.0
         return np.array([-dy / rho, dx / rho, 0.0]), self.max_tilt_rad * frac
 
-    def apply(self, world2arm_xy: np.ndarray, nozzle_pose: np.ndarray) -> np.ndarray:
+    def apply(self, world2arm_xy: "np.ndarray", nozzle_pose: "np.ndarray") -> "np.ndarray":
         """The sagged nozzle pose ``(x, y, z, qw, qx, qy, qz)`` (7,) of a true one: dropped and tilted."""
         import numpy as np
 

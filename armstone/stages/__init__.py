@@ -3,6 +3,8 @@
 Each stage is one module here exposing ``STAGE`` (an :class:`armstone.pipeline.stage.StageDef`).
 Stage modules import their domain code inside ``run`` so that loading a stage stays cheap, and the
 registry imports a stage's module only when a pipeline (or ``armstone stages``) asks for that stage.
+Stage modules write their annotations as objects, not strings (no ``from __future__ import
+annotations``): pydantic would compile and evaluate each string when the config class is built.
 """
 
 from __future__ import annotations

@@ -14,8 +14,6 @@ solve times) are apart: ``timings.json`` (their metrics) and ``layer<L>/timings.
 solve's time), so every other file is the same for the same simulation.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal

@@ -11,8 +11,6 @@ bag). Files: ``bag/metadata.yaml`` and ``bag/bag.mcap`` (written with ``rosbags`
 distribution from Humble on reads it).
 """
 
-from __future__ import annotations
-
 from pydantic import Field, field_validator
 
 from armstone.io.run_clock import DEFAULT_RUN_START_UTC

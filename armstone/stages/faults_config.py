@@ -7,8 +7,6 @@ without faults, file for file. A recovery re-plans with the plan's inputs: the s
 input (the reachability map) and the smooth input's ``validity.json``.
 """
 
-from __future__ import annotations
-
 from pydantic import Field
 
 from armstone.pipeline.settings_model import config_model, settings_from

@@ -18,8 +18,6 @@ Files: ``rm.npz`` (:class:`armstone.reach.ReachabilityMap`: RI grids of the ``al
 ``ri_arm_plane.png``.
 """
 
-from __future__ import annotations
-
 from pydantic import Field
 
 from armstone.pipeline.settings_model import config_model, settings_from

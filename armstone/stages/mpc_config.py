@@ -5,8 +5,6 @@ The simulate stage nests it (``mpc: {include: configs/mpc/default.yaml}`` plus a
 ``configs/mpc/``) and hands ``to_settings()`` to :class:`armstone.control.WholeBodyMPC`.
 """
 
-from __future__ import annotations
-
 from pydantic import model_validator
 
 from armstone.control.settings import MPCSettings

@@ -13,8 +13,6 @@ Per layer (checkpointed unit): ``layer<L>/regions.npz`` (:class:`armstone.plan.F
 ``stats.json`` and ``regions.png``, the paper's Fig. 6 for the layer.
 """
 
-from __future__ import annotations
-
 from pydantic import Field
 
 from armstone.pipeline.settings_model import config_model, settings_from

@@ -13,8 +13,6 @@ layers 1-3 and 4-5). ``report.json`` holds the comparison and findings as data. 
 results: every other file is the same for the same results.
 """
 
-from __future__ import annotations
-
 from typing import Any
 
 from pydantic import Field

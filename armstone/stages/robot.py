@@ -7,8 +7,6 @@ Files: ``robot.urdf`` (root link = the base box; the arm below a fixed ``base2ar
 placo, pinocchio (``package_dirs=[artifact folder]``) and pybullet all load ``robot.urdf``.
 """
 
-from __future__ import annotations
-
 import math
 
 from pydantic import Field

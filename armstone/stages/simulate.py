@@ -43,8 +43,6 @@ layer again, and makes its files and metrics from the stored result, the same by
 it; the log says which layers were reused.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -218,7 +216,7 @@ def _start_branch(cfg: SimulateConfig, model, smooth) -> str | None:
         raise InputError(str(exc), key="start_branch") from exc
 
 
-def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSettings:
+def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> "LayerRunSettings":
     """The domain's settings of every layer's closed loop, from the config (``start_branch``: the
     IK branch class of the start configuration, resolved against the plan)."""
     from armstone.sim.layer_run import LayerRunSettings
@@ -248,7 +246,7 @@ def _run_settings(cfg: SimulateConfig, start_branch: str | None) -> LayerRunSett
 class _LayerJob:
     """What a worker needs to simulate one layer (it pickles: a process pool or Ray runs it)."""
 
-    run: LayerRunSettings
+    run: "LayerRunSettings"
     model: Any
     ref: Any
 

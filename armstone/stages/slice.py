@@ -8,8 +8,6 @@ slice with no contour, G-code that prints nothing, a path crossing itself, a tas
 world bounds) stops the stage before anything is written.
 """
 
-from __future__ import annotations
-
 from typing import Any
 
 from pydantic import ConfigDict, Field
@@ -288,7 +286,7 @@ class _LazyBar:
         self.cm: Any = None
         self.bar: Any = None
 
-    def __enter__(self) -> _LazyBar:
+    def __enter__(self) -> "_LazyBar":
         return self
 
     def __call__(self, done: int, total: int) -> None:

@@ -10,8 +10,6 @@ Per layer (checkpointed unit): ``layer<L>/reference.npz`` (:class:`armstone.plan
 ``reference.png``. ``validity.json`` is passed on for the regions stage.
 """
 
-from __future__ import annotations
-
 from pydantic import Field
 
 from armstone.pipeline.settings_model import config_model, settings_from

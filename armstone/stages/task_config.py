@@ -11,8 +11,6 @@ parameters. Outlines and patterns are themselves ``kind:``-tagged, so a new shap
       pattern: {kind: cross_hatch, width_m: 6 cm, pitch_m: 1 cm, tilt_rad: 15 deg}
 """
 
-from __future__ import annotations
-
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -45,7 +43,7 @@ class PolylineOutline(_Placed):
     closed: bool = Field(False, description="join the last point back to the first")
 
     @model_validator(mode="after")
-    def _enough(self) -> PolylineOutline:
+    def _enough(self) -> "PolylineOutline":
         if self.closed and len(self.points_m) < 3:
             raise ValueError("a closed polyline needs at least 3 points")
         return self
@@ -61,7 +59,7 @@ class ArcOutline(_Placed):
     sweep_rad: Radians = Field(description="signed sweep, counter-clockwise positive, radians")
 
     @model_validator(mode="after")
-    def _sweep(self) -> ArcOutline:
+    def _sweep(self) -> "ArcOutline":
         if self.sweep_rad == 0 or abs(self.sweep_rad) > 6.283185307179587:
             raise ValueError("sweep_rad must be non-zero and at most a full turn")
         return self
@@ -86,7 +84,7 @@ class BowtieOutline(_Placed):
     knot_size_m: XY = Field((0.0, 0.0), description="(width, height) of the central knot, metres; width 0: no knot")
 
     @model_validator(mode="after")
-    def _shape(self) -> BowtieOutline:
+    def _shape(self) -> "BowtieOutline":
         x, y = self.size_m
         k, h = self.knot_size_m
         if not (0 < self.waist_height_m < y and x > 0):
@@ -260,7 +258,7 @@ class WorldBounds(_Model):
     max_z_m: Metres = Field(2.0, gt=0, description="highest nozzle position, metres (chosen here)")
 
     @model_validator(mode="after")
-    def _order(self) -> WorldBounds:
+    def _order(self) -> "WorldBounds":
         if not (self.lower_m[0] < self.upper_m[0] and self.lower_m[1] < self.upper_m[1]):
             raise ValueError("lower_m must be below upper_m on both axes")
         return self

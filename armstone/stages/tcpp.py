@@ -15,8 +15,6 @@ A layer the robot cannot follow stops the stage with the layer and ``s`` where i
 reason (reach, collision, or the time limit) and the path of a PNG of the spot.
 """
 
-from __future__ import annotations
-
 from typing import Literal
 
 from pydantic import Field, field_validator

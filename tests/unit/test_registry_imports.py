@@ -96,3 +96,46 @@ def test_deciding_the_smoke_pipeline_starts_no_pool_and_loads_no_unnamed_stage(t
     assert "armstone.stages.simulate" in loaded and "armstone.pipeline.runner" in loaded  # it looked
     assert "armstone.stages.export" not in loaded
     assert sorted(m for m in loaded if m.startswith(("multiprocessing", "concurrent.futures", "numpy"))) == []
+
+
+def _models_under(model: type) -> list[type]:
+    """``model`` and every model class its fields hold (in unions, lists, dicts), depth first."""
+    import typing
+
+    from pydantic import BaseModel
+
+    seen: list[type] = []
+
+    def visit(tp: object) -> None:
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            if tp in seen:
+                return
+            seen.append(tp)
+            for info in tp.model_fields.values():
+                visit(info.annotation)
+        for arg in typing.get_args(tp):
+            visit(arg)
+
+    visit(model)
+    return seen
+
+
+def test_the_stage_configs_and_their_settings_need_no_annotation_evaluated():
+    # a string annotation (``from __future__ import annotations``) costs pydantic or
+    # typing.get_type_hints a compile and an eval, about 115 k instructions, each time a class
+    # is built: the warm no-op built some 470 of them (armstone.pipeline.settings_model)
+    import dataclasses
+
+    from armstone.pipeline.settings_model import derived_from
+    from armstone.stages import registry
+
+    strings = []
+    for stage in registry().values():
+        for model in _models_under(stage.config):
+            own = [f"{model.__qualname__}.{k}" for k, v in vars(model).get("__annotations__", {}).items()
+                   if isinstance(v, str)]
+            settings = derived_from(model)
+            if settings is not None:
+                own += [f"{settings.__qualname__}.{f.name}" for f in dataclasses.fields(settings) if isinstance(f.type, str)]
+            strings += own
+    assert strings == []
