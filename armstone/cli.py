@@ -53,7 +53,7 @@ def _store(path: Path | None, reporter: Any = None) -> Any:
 
 
 def _load(pipeline: str, sets: list[str]) -> Any:
-    with _collector_paused():
+    with _collector_paused(), _pydantic_plugins_off():
         from armstone.pipeline.spec import find_pipeline, load_pipeline
         from armstone.stages import registry
 
@@ -83,6 +83,29 @@ def _collector_paused() -> Iterator[None]:
             gc.freeze()
         if was_on:
             gc.enable()
+
+
+@contextlib.contextmanager
+def _pydantic_plugins_off() -> Iterator[None]:
+    """In the command's own process, pydantic's plugins off while the stage configs are built.
+
+    The first model pydantic builds looks for plugins through the entry points of every installed
+    distribution: 29 M instructions of a warm smoke no-op's 1,439 M (valgrind cachegrind). The
+    config models are armstone's own; no plugin is to watch them (typer builds its parameters'
+    adapters so too). A ``PYDANTIC_DISABLE_PLUGINS`` the user set is kept, and the variable is
+    gone again before any stage runs: what a stage builds, in this process or in its workers,
+    sees the user's plugins.
+    """
+    import os
+
+    if not _FREEZE_AFTER_LOAD or "PYDANTIC_DISABLE_PLUGINS" in os.environ:
+        yield
+        return
+    os.environ["PYDANTIC_DISABLE_PLUGINS"] = "__all__"
+    try:
+        yield
+    finally:
+        os.environ.pop("PYDANTIC_DISABLE_PLUGINS", None)
 
 
 #: Freeze what loading made (:func:`_collector_paused`) only in a process that is the command
@@ -121,12 +144,11 @@ def pipeline_run(
                                              "client to subscribe to /tf before simulating (0: do not wait)")] = 0.0,
 ) -> None:
     """Run a pipeline: cached stages are skipped, the rest run, each saying why."""
+    p = _load(pipeline, sets)  # first: the engine's own models are built while loading (_load)
     from armstone.pipeline.progress import Reporter
+    from armstone.pipeline.requirements import broken_requirements
     from armstone.pipeline.runner import Runner
 
-    from armstone.pipeline.requirements import broken_requirements
-
-    p = _load(pipeline, sets)
     reporter = Reporter(quiet=quiet)
     ex = _executor(executor, workers, address)
     if live:
@@ -191,10 +213,10 @@ def _executor(kind: str, workers: int | None, address: str | None) -> Any:
 @pipeline_app.command("status")
 def pipeline_status(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False, store: StoreOpt = None) -> None:
     """Each stage as cached, stale (with why) or missing; exit 1 when anything is not cached."""
+    p = _load(pipeline, sets)
     from armstone.pipeline.progress import Reporter
     from armstone.pipeline.runner import Runner
 
-    p = _load(pipeline, sets)
     decisions = Runner(_store(store), Reporter(quiet=True)).decide(p)
     if json_out:
         typer.echo(json.dumps([d.as_dict() for d in decisions], indent=2))
@@ -218,12 +240,12 @@ def pipeline_dag(pipeline: PipelineArg, sets: SetOpt = [],
 @pipeline_app.command("show")
 def pipeline_show(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False) -> None:
     """The fully resolved pipeline: every stage's config after merging and overrides, and its key."""
+    p = _load(pipeline, sets)
     import yaml
 
     from armstone.pipeline.runner import pipeline_keys
     from armstone.pipeline.spec import dump_resolved
 
-    p = _load(pipeline, sets)
     keys, _ = pipeline_keys(p)
     text = dump_resolved(p, keys)
     typer.echo(json.dumps(yaml.safe_load(text), indent=2) if json_out else text)
