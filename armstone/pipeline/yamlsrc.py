@@ -49,7 +49,7 @@ class _Constructor(yaml.SafeLoader):
     """A SafeLoader used only to construct scalar nodes."""
 
 
-def _construct(node: yaml.Node, file: str, path: KeyPath, locs: dict[KeyPath, Loc]) -> Any:
+def _construct(node: yaml.Node, file: str, path: KeyPath, locs: dict[KeyPath, Loc], scalars: _Constructor) -> Any:
     locs[path] = Loc(file, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode | yaml.SequenceNode) and node.tag not in _PLAIN_TAGS:
         raise InputError(f"YAML tag {node.tag!r} is not allowed; write plain mappings, lists and scalars",
@@ -62,16 +62,16 @@ def _construct(node: yaml.Node, file: str, path: KeyPath, locs: dict[KeyPath, Lo
             if key_node.tag == "tag:yaml.org,2002:merge":
                 raise InputError("YAML merge keys ('<<') are not supported; write the keys out", file=file,
                                  line=key_node.start_mark.line + 1)
-            key = _Constructor("").construct_object(key_node)
+            key = scalars.construct_object(key_node)
             if key in out:
                 raise InputError(f"duplicate key {key!r}", file=file, line=key_node.start_mark.line + 1)
             sub = (*path, key)
-            out[key] = _construct(value_node, file, sub, locs)
+            out[key] = _construct(value_node, file, sub, locs, scalars)
             locs[sub] = Loc(file, key_node.start_mark.line + 1)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_construct(v, file, (*path, i), locs) for i, v in enumerate(node.value)]
-    return _Constructor("").construct_object(node)
+        return [_construct(v, file, (*path, i), locs, scalars) for i, v in enumerate(node.value)]
+    return scalars.construct_object(node)
 
 
 #: libyaml's parser when PyYAML has it (same nodes and marks; composing the smoke pipeline's 11
@@ -96,7 +96,9 @@ def parse_located(text: str, file: str) -> Located:
     if node is None:
         return Located({}, {(): Loc(file, 1)})
     try:
-        data = _construct(node, file, (), locs)
+        # one constructor for the document's scalars: making a loader (its reader, scanner,
+        # parser, resolver) for each of them cost a warm smoke no-op 10 M instructions (cachegrind)
+        data = _construct(node, file, (), locs, _Constructor(""))
     except yaml.constructor.ConstructorError as exc:
         mark = exc.problem_mark
         raise InputError(f"YAML: {exc.problem}", file=file, line=None if mark is None else mark.line + 1) from exc
