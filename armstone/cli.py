@@ -74,7 +74,9 @@ def _collector_paused() -> Iterator[None]:
     """
     import gc
 
-    was_on = gc.isenabled()
+    global _COLLECTOR_PAUSED_BY_MAIN
+    was_on = gc.isenabled() or _COLLECTOR_PAUSED_BY_MAIN
+    _COLLECTOR_PAUSED_BY_MAIN = False
     gc.disable()
     try:
         yield
@@ -83,6 +85,13 @@ def _collector_paused() -> Iterator[None]:
             gc.freeze()
         if was_on:
             gc.enable()
+
+
+#: :func:`main` turned the collector off for a ``pipeline`` command line, whose every command loads
+#: its pipeline first (:func:`_load`): the pause then starts with the command line's parsing, which
+#: imports pydantic (typer's parameter adapters), and :func:`_collector_paused` ends it. A warm
+#: smoke no-op: 16 M instructions fewer (valgrind cachegrind).
+_COLLECTOR_PAUSED_BY_MAIN = False
 
 
 @contextlib.contextmanager
@@ -507,11 +516,17 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: returns the exit code (and ``sys.exit``s with it when run as a script)."""
     from armstone.pipeline.errors import ConfigError, MetricRegression, StageFailed, StoreError
 
-    global _FREEZE_AFTER_LOAD
+    global _FREEZE_AFTER_LOAD, _COLLECTOR_PAUSED_BY_MAIN
     code = 0
+    args = list(sys.argv[1:] if argv is None else argv)
     if argv is None:  # the command line's own process
         _FREEZE_AFTER_LOAD = True
-    args = list(sys.argv[1:] if argv is None else argv)
+        if args[:1] == ["pipeline"]:
+            import gc
+
+            if gc.isenabled():
+                gc.disable()
+                _COLLECTOR_PAUSED_BY_MAIN = True
     if len(args) >= 2 and args[0] == "sweep" and args[1] not in ("run", "status", "--help", "-h"):
         args.insert(1, "run")  # `armstone sweep PIPELINE --axis ...` is `armstone sweep run ...`
     try:
@@ -561,6 +576,11 @@ def main(argv: list[str] | None = None) -> int:
             code = 130
         else:
             raise
+    if _COLLECTOR_PAUSED_BY_MAIN:  # the command ended before it loaded (--help, a usage error)
+        import gc
+
+        _COLLECTOR_PAUSED_BY_MAIN = False
+        gc.enable()
     if argv is None:
         _mute_exit_prints()
         sys.exit(code)

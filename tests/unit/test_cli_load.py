@@ -43,3 +43,24 @@ def test_only_the_command_lines_own_entry_freezes():
             "print('FREEZE', cli._FREEZE_AFTER_LOAD)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT).stdout
     assert [ln.split()[1] for ln in out.splitlines() if ln.startswith("FREEZE ")] == ["False", "True"]
+
+
+def _command_line(*args: str) -> list[str]:
+    """``armstone ARGS`` run as the command line's own process (``main()``): is the collector on
+    at its end, and was anything frozen?"""
+    code = ("import gc, sys\nfrom armstone import cli\n"
+            f"sys.argv = ['armstone', *{list(args)!r}]\ntry:\n    cli.main()\nexcept SystemExit:\n    pass\n"
+            "print('GC', gc.isenabled(), gc.get_freeze_count() > 0)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    return next(ln for ln in out.splitlines() if ln.startswith("GC ")).split()[1:]
+
+
+def test_a_pipeline_command_line_pauses_the_collector_until_loaded_then_resumes_it():
+    assert _command_line("pipeline", "show", "smoke") == ["True", "True"]
+    assert _command_line("pipeline", "dag", "smoke") == ["True", "True"]
+
+
+def test_a_pipeline_command_line_that_never_loads_resumes_the_collector():
+    assert _command_line("pipeline", "run", "--help") == ["True", "False"]
+    assert _command_line("pipeline", "run", "smoke", "--no-such-option") == ["True", "False"]
+    assert _command_line("pipeline", "show", "no-such-pipeline") == ["True", "True"]
