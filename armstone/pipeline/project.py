@@ -3,14 +3,17 @@ with armstone (``armstone/project/`` in a wheel, the checkout's root in a source
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 
 #: The folders of a project (``armstone init`` copies them).
 PROJECT_FOLDERS = ("pipelines", "configs", "tasks")
 
 
+@cache
 def bundled_project() -> Path | None:
-    """The starter project armstone ships, or None when neither place has one."""
+    """The starter project armstone ships, or None when neither place has one (looked up once a
+    process: where armstone is installed does not change while it runs)."""
     package = Path(__file__).resolve().parents[1]
     inside = package / "project"
     if (inside / "pipelines").is_dir():
@@ -25,9 +28,9 @@ def find_file(ref: str, bases: list[Path]) -> Path | None:
     """The first ``base / ref`` that is a file, over ``bases`` then the bundled project."""
     bundled = bundled_project()
     for base in [*bases, *([bundled] if bundled else [])]:
-        cand = (base / ref).resolve()
-        if cand.is_file():
-            return cand
+        cand = base / ref
+        if cand.is_file():  # the file the resolved path names: only the one found is resolved
+            return cand.resolve()
     return None
 
 
