@@ -9,16 +9,22 @@ page still opens offline.
 
 from __future__ import annotations
 
-import html as _html
 import re
 from collections.abc import Sequence
 from pathlib import Path
 
 
+def _escape(text: str) -> str:
+    """``html.escape(text)`` (quotes too), without importing :mod:`html`, whose entity table and
+    regex cost every warm no-op 8 M instructions (valgrind cachegrind)."""
+    return (text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+            .replace('"', "&quot;").replace("'", "&#x27;"))
+
+
 def with_run_header(page: str, fields: Sequence[tuple[str, str]], artifact_dir: Path) -> str:
     """``page`` with a ``<base>`` on ``artifact_dir`` and a header table of ``fields`` under its title."""
-    base = f'<base href="{_html.escape(artifact_dir.resolve().as_uri())}/">'
-    rows = "".join(f"<tr><th>{_html.escape(k)}</th><td><code>{_html.escape(v)}</code></td></tr>" for k, v in fields)
+    base = f'<base href="{_escape(artifact_dir.resolve().as_uri())}/">'
+    rows = "".join(f"<tr><th>{_escape(k)}</th><td><code>{_escape(v)}</code></td></tr>" for k, v in fields)
     header = f'<table class="run-header">{rows}</table>'
     page = page.replace("<head>", "<head>" + base, 1)
     return re.sub(r"(</h1>)", lambda m: m.group(1) + header, page, count=1)

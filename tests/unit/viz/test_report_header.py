@@ -23,3 +23,16 @@ def test_git_commit_of_this_checkout_and_of_a_plain_folder(tmp_path):
     sha = git_commit(root)
     assert len(sha.split()[0]) == 40 or sha == "git not available"
     assert git_commit(tmp_path) in ("not a git checkout", "git not available")
+
+
+def test_the_header_escapes_as_html_escape_does():
+    import html
+
+    import numpy as np
+
+    from armstone.viz.report_header import _escape
+
+    rng = np.random.default_rng(0)
+    alphabet = list("&<>\"'a ;#x27") + ["&amp;", "é", "\n"]
+    texts = ["".join(rng.choice(alphabet, size=rng.integers(0, 10))) for _ in range(2000)]
+    assert [_escape(t) for t in texts] == [html.escape(t) for t in texts]
