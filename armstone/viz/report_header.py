@@ -34,13 +34,13 @@ def git_commit(folder: Path) -> str:
     """The git commit ``folder`` is checked out at (with ``+changes`` when the tree is dirty), or a sentence."""
     import subprocess
 
-    try:
-        head = subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=10)
-        if head.returncode != 0:
-            return "not a git checkout"
-        dirty = subprocess.run(["git", "-C", str(folder), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10)
-        return head.stdout.strip() + (" +changes" if dirty.stdout.strip() else "")
+    try:  # one git process: the commit is status's "# branch.oid" header, each change a line of its own
+        status = subprocess.run(["git", "-C", str(folder), "status", "--porcelain=v2", "--branch",
+                                 "--untracked-files=no"], capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return "git not available"
+    lines = status.stdout.splitlines()
+    head = next((ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")), "(initial)")
+    if status.returncode != 0 or head == "(initial)":  # no commit yet counts as no checkout, as before
+        return "not a git checkout"
+    return head + (" +changes" if any(not ln.startswith("#") for ln in lines) else "")

@@ -36,3 +36,22 @@ def test_the_header_escapes_as_html_escape_does():
     alphabet = list("&<>\"'a ;#x27") + ["&amp;", "é", "\n"]
     texts = ["".join(rng.choice(alphabet, size=rng.integers(0, 10))) for _ in range(2000)]
     assert [_escape(t) for t in texts] == [html.escape(t) for t in texts]
+
+
+def test_git_commit_says_which_commit_and_whether_tracked_files_changed(tmp_path):
+    import shutil
+    import subprocess
+
+    if shutil.which("git") is None:
+        return
+    git = ["git", "-C", str(tmp_path), "-c", "user.email=t@example.org", "-c", "user.name=t"]
+    subprocess.run([*git, "init", "-q"], check=True)
+    assert git_commit(tmp_path) == "not a git checkout"  # no commit yet
+    (tmp_path / "a.txt").write_text("1")
+    subprocess.run([*git, "add", "a.txt"], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "one"], check=True)
+    sha = subprocess.run([*git, "rev-parse", "HEAD"], check=True, capture_output=True, text=True).stdout.strip()
+    (tmp_path / "new.txt").write_text("untracked files do not count")
+    assert git_commit(tmp_path) == sha
+    (tmp_path / "a.txt").write_text("2")
+    assert git_commit(tmp_path) == sha + " +changes"
