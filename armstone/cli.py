@@ -19,8 +19,9 @@ import typer
 from armstone import __version__
 from armstone.errors import ArmstoneError, InputError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
-                  help="armstone: mobile 3D printing pipelines (task -> IRM -> TCPP -> MPC -> evaluation).")
+_ROOT = dict(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
+             help="armstone: mobile 3D printing pipelines (task -> IRM -> TCPP -> MPC -> evaluation).")
+app = typer.Typer(**_ROOT)
 pipeline_app = typer.Typer(no_args_is_help=True, help="Run and inspect pipelines.")
 artifacts_app = typer.Typer(no_args_is_help=True, help="Inspect and clean the artifact store.")
 metrics_app = typer.Typer(no_args_is_help=True, help="Show, compare and check run metrics.")
@@ -530,7 +531,7 @@ def main(argv: list[str] | None = None) -> int:
     if len(args) >= 2 and args[0] == "sweep" and args[1] not in ("run", "status", "--help", "-h"):
         args.insert(1, "run")  # `armstone sweep PIPELINE --axis ...` is `armstone sweep run ...`
     try:
-        rv = app(args=args, standalone_mode=False)
+        rv = _app_for(args)(args=args, standalone_mode=False)
         if isinstance(rv, int):
             code = rv
     except _Exit as e:
@@ -585,6 +586,19 @@ def main(argv: list[str] | None = None) -> int:
         _mute_exit_prints()
         sys.exit(code)
     return code
+
+
+def _app_for(args: list[str]) -> typer.Typer:
+    """The app that parses ``args``: for ``armstone pipeline ...``, the same root holding only the
+    pipeline group, since typer builds every command's parameters before parsing (a warm smoke
+    no-op: 24 M instructions for the other groups' commands, valgrind cachegrind). The group's
+    usage lines, help and errors are those of the full app: they name only the group's path."""
+    if args[:1] != ["pipeline"]:
+        return app
+    root = typer.Typer(**_ROOT)
+    root.callback(invoke_without_command=True)(_main)
+    root.add_typer(pipeline_app, name="pipeline")
+    return root
 
 
 def _click_errors() -> tuple[tuple[type, ...], tuple[type, ...]]:
