@@ -19,8 +19,9 @@ import typer
 from armstone import __version__
 from armstone.errors import ArmstoneError, InputError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
-                  help="armstone: mobile 3D printing pipelines (task -> IRM -> TCPP -> MPC -> evaluation).")
+_ROOT = dict(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
+             help="armstone: mobile 3D printing pipelines (task -> IRM -> TCPP -> MPC -> evaluation).")
+app = typer.Typer(**_ROOT)
 pipeline_app = typer.Typer(no_args_is_help=True, help="Run and inspect pipelines.")
 artifacts_app = typer.Typer(no_args_is_help=True, help="Inspect and clean the artifact store.")
 metrics_app = typer.Typer(no_args_is_help=True, help="Show, compare and check run metrics.")
@@ -53,7 +54,7 @@ def _store(path: Path | None, reporter: Any = None) -> Any:
 
 
 def _load(pipeline: str, sets: list[str]) -> Any:
-    with _collector_paused():
+    with _collector_paused(), _pydantic_plugins_off():
         from armstone.pipeline.spec import find_pipeline, load_pipeline
         from armstone.stages import registry
 
@@ -74,7 +75,9 @@ def _collector_paused() -> Iterator[None]:
     """
     import gc
 
-    was_on = gc.isenabled()
+    global _COLLECTOR_PAUSED_BY_MAIN
+    was_on = gc.isenabled() or _COLLECTOR_PAUSED_BY_MAIN
+    _COLLECTOR_PAUSED_BY_MAIN = False
     gc.disable()
     try:
         yield
@@ -83,6 +86,36 @@ def _collector_paused() -> Iterator[None]:
             gc.freeze()
         if was_on:
             gc.enable()
+
+
+#: :func:`main` turned the collector off for a ``pipeline`` command line, whose every command loads
+#: its pipeline first (:func:`_load`): the pause then starts with the command line's parsing, which
+#: imports pydantic (typer's parameter adapters), and :func:`_collector_paused` ends it. A warm
+#: smoke no-op: 16 M instructions fewer (valgrind cachegrind).
+_COLLECTOR_PAUSED_BY_MAIN = False
+
+
+@contextlib.contextmanager
+def _pydantic_plugins_off() -> Iterator[None]:
+    """In the command's own process, pydantic's plugins off while the stage configs are built.
+
+    The first model pydantic builds looks for plugins through the entry points of every installed
+    distribution: 29 M instructions of a warm smoke no-op's 1,439 M (valgrind cachegrind). The
+    config models are armstone's own; no plugin is to watch them (typer builds its parameters'
+    adapters so too). A ``PYDANTIC_DISABLE_PLUGINS`` the user set is kept, and the variable is
+    gone again before any stage runs: what a stage builds, in this process or in its workers,
+    sees the user's plugins.
+    """
+    import os
+
+    if not _FREEZE_AFTER_LOAD or "PYDANTIC_DISABLE_PLUGINS" in os.environ:
+        yield
+        return
+    os.environ["PYDANTIC_DISABLE_PLUGINS"] = "__all__"
+    try:
+        yield
+    finally:
+        os.environ.pop("PYDANTIC_DISABLE_PLUGINS", None)
 
 
 #: Freeze what loading made (:func:`_collector_paused`) only in a process that is the command
@@ -121,12 +154,11 @@ def pipeline_run(
                                              "client to subscribe to /tf before simulating (0: do not wait)")] = 0.0,
 ) -> None:
     """Run a pipeline: cached stages are skipped, the rest run, each saying why."""
+    p = _load(pipeline, sets)  # first: the engine's own models are built while loading (_load)
     from armstone.pipeline.progress import Reporter
+    from armstone.pipeline.requirements import broken_requirements
     from armstone.pipeline.runner import Runner
 
-    from armstone.pipeline.requirements import broken_requirements
-
-    p = _load(pipeline, sets)
     reporter = Reporter(quiet=quiet)
     ex = _executor(executor, workers, address)
     if live:
@@ -191,10 +223,10 @@ def _executor(kind: str, workers: int | None, address: str | None) -> Any:
 @pipeline_app.command("status")
 def pipeline_status(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False, store: StoreOpt = None) -> None:
     """Each stage as cached, stale (with why) or missing; exit 1 when anything is not cached."""
+    p = _load(pipeline, sets)
     from armstone.pipeline.progress import Reporter
     from armstone.pipeline.runner import Runner
 
-    p = _load(pipeline, sets)
     decisions = Runner(_store(store), Reporter(quiet=True)).decide(p)
     if json_out:
         typer.echo(json.dumps([d.as_dict() for d in decisions], indent=2))
@@ -218,12 +250,12 @@ def pipeline_dag(pipeline: PipelineArg, sets: SetOpt = [],
 @pipeline_app.command("show")
 def pipeline_show(pipeline: PipelineArg, sets: SetOpt = [], json_out: JsonOpt = False) -> None:
     """The fully resolved pipeline: every stage's config after merging and overrides, and its key."""
+    p = _load(pipeline, sets)
     import yaml
 
     from armstone.pipeline.runner import pipeline_keys
     from armstone.pipeline.spec import dump_resolved
 
-    p = _load(pipeline, sets)
     keys, _ = pipeline_keys(p)
     text = dump_resolved(p, keys)
     typer.echo(json.dumps(yaml.safe_load(text), indent=2) if json_out else text)
@@ -485,15 +517,21 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: returns the exit code (and ``sys.exit``s with it when run as a script)."""
     from armstone.pipeline.errors import ConfigError, MetricRegression, StageFailed, StoreError
 
-    global _FREEZE_AFTER_LOAD
+    global _FREEZE_AFTER_LOAD, _COLLECTOR_PAUSED_BY_MAIN
     code = 0
+    args = list(sys.argv[1:] if argv is None else argv)
     if argv is None:  # the command line's own process
         _FREEZE_AFTER_LOAD = True
-    args = list(sys.argv[1:] if argv is None else argv)
+        if args[:1] == ["pipeline"]:
+            import gc
+
+            if gc.isenabled():
+                gc.disable()
+                _COLLECTOR_PAUSED_BY_MAIN = True
     if len(args) >= 2 and args[0] == "sweep" and args[1] not in ("run", "status", "--help", "-h"):
         args.insert(1, "run")  # `armstone sweep PIPELINE --axis ...` is `armstone sweep run ...`
     try:
-        rv = app(args=args, standalone_mode=False)
+        rv = _app_for(args)(args=args, standalone_mode=False)
         if isinstance(rv, int):
             code = rv
     except _Exit as e:
@@ -539,10 +577,28 @@ def main(argv: list[str] | None = None) -> int:
             code = 130
         else:
             raise
+    if _COLLECTOR_PAUSED_BY_MAIN:  # the command ended before it loaded (--help, a usage error)
+        import gc
+
+        _COLLECTOR_PAUSED_BY_MAIN = False
+        gc.enable()
     if argv is None:
         _mute_exit_prints()
         sys.exit(code)
     return code
+
+
+def _app_for(args: list[str]) -> typer.Typer:
+    """The app that parses ``args``: for ``armstone pipeline ...``, the same root holding only the
+    pipeline group, since typer builds every command's parameters before parsing (a warm smoke
+    no-op: 24 M instructions for the other groups' commands, valgrind cachegrind). The group's
+    usage lines, help and errors are those of the full app: they name only the group's path."""
+    if args[:1] != ["pipeline"]:
+        return app
+    root = typer.Typer(**_ROOT)
+    root.callback(invoke_without_command=True)(_main)
+    root.add_typer(pipeline_app, name="pipeline")
+    return root
 
 
 def _click_errors() -> tuple[tuple[type, ...], tuple[type, ...]]:
