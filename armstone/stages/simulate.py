@@ -259,6 +259,68 @@ def _simulate_layer(job: _LayerJob, on_progress=None, live=None, start_ns: int =
     return simulate_layer(job.run, job.model, job.ref, on_progress, live, start_ns)
 
 
+@dataclass(frozen=True)
+class _FilesJob:
+    """What a worker needs to write one simulated layer's files, its memo copy (``memo``) and its
+    metrics (it pickles): all of it is known once the layers before it are simulated."""
+
+    cfg: SimulateConfig
+    trace: Any
+    diverged: tuple[float, str] | None
+    ref: Any
+    model: Any
+    task: Any
+    earlier: list[Any]
+    start_ns: int
+    robot: Any
+    memo: bool
+
+
+class _Folder:
+    """Where :func:`_save_layer` writes when not into a unit: ``path(name)`` under ``dir``."""
+
+    def __init__(self, directory) -> None:
+        self.dir = directory
+
+    def path(self, name: str):
+        p = self.dir / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        return p
+
+    def files(self) -> dict[str, bytes]:
+        return {p.relative_to(self.dir).as_posix(): p.read_bytes() for p in sorted(self.dir.rglob("*")) if p.is_file()}
+
+
+def _layer_files(job: _FilesJob) -> tuple[dict[str, bytes], dict[str, bytes] | None, dict[str, float],
+                                           dict[str, float]]:
+    """A worker's side of the run's tail: the layer's files (name -> bytes), its memo copy's files (or
+    None), its metrics and its wall-clock timings, made by the same calls as in the stage's process
+    (:func:`_save_layer`, :func:`armstone.sim.trace_exact.save_result`) in a folder of this worker's
+    own; the stage writes the bytes into the layer's unit and commits it (a worker need not see the
+    store)."""
+    import tempfile
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+    from pathlib import Path
+
+    from armstone.sim.trace_exact import save_result
+
+    def memo_copy(folder: _Folder) -> float:
+        t0 = time.perf_counter()
+        save_result(folder.dir, job.trace, job.diverged)
+        return time.perf_counter() - t0
+
+    with tempfile.TemporaryDirectory(prefix="armstone-layer-") as d:
+        out, memo_out = _Folder(Path(d) / "unit"), _Folder(Path(d) / "memo")
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="memo-writer") as writer:
+            memo_write = writer.submit(memo_copy, memo_out) if job.memo else None
+            unit_metrics, walls = _save_layer(job.cfg, out, job.trace, job.ref, job.model, job.task, job.earlier,
+                                              job.start_ns, job.robot)
+            if memo_write is not None:
+                walls["write_memo_s"] = memo_write.result()
+        return out.files(), memo_out.files() if job.memo else None, unit_metrics, walls
+
+
 def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
                 robot) -> tuple[dict[str, float], dict[str, float]]:
     """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
@@ -359,7 +421,8 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     if hits:
         ctx.log.info("layers %s: simulation reused from the memo (the same closed-loop inputs as an earlier run)",
                      ", ".join(str(L) for L in hits))
-    jobs = [_LayerJob(run_settings, model, refs[L]) for L in todo if L not in hits]
+    simulated = [L for L in todo if L not in hits]
+    jobs = [_LayerJob(run_settings, model, refs[L]) for L in simulated]
     with ctx.progress.task("simulated", total=sum(span.values()), unit="s") as bar, contextlib.ExitStack() as stack:
         if live is not None:
             stack.callback(live.close)
@@ -368,6 +431,11 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
         writer = stack.enter_context(ThreadPoolExecutor(max_workers=1, thread_name_prefix="memo-writer"))
         # The live view shows one layer after another on the run's timeline: it runs in this process.
         in_process = ctx.workers <= 1 or len(jobs) <= 1 or live is not None
+        # The last layers simulated at once end at about the same time: their files and metrics are
+        # made on the workers too, at once (a layer's need only the beads before it, known from the
+        # traces), not one after the other here; those of the layers before them are made here
+        # while the workers simulate the next ones.
+        tail = set() if in_process else set(simulated[-ctx.workers:])
 
         def one_by_one():
             # In this process, one layer after another: the bar follows each simulated second, and each
@@ -381,6 +449,21 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             # Each layer's simulation takes nothing from the others (its own plant, controller and
             # random streams; earlier beads only enter its files and metrics): they run at once.
             results = ctx.map(_simulate_layer, jobs)
+
+        def report(i: int, L: int, reused: bool) -> None:
+            unit = ctx.units[f"layer{L}"]
+            metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
+            ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
+            m = unit.metrics
+            ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
+                         " (reused from a checkpoint)" if reused else " (simulation reused from the memo)"
+                         if L in hits else "", m.get("ee_mean_mm", float("nan")),
+                         m.get("ee_max_mm", float("nan")), (", diverged" if m.get("diverged") else "")
+                         + (f", {m['fault_stops']:.0f} fault stop(s), {m['recoveries']:.0f} recovered"
+                            if m.get("faults") else "") + (", stopped by a fault" if m.get("stopped") else ""))
+
+        # From the first layer of the tail on, files, commits and reports wait for the tail's files.
+        later: list[tuple[int, int, bool, _FilesJob | None]] = []
         for i, L in enumerate(layers):
             bar.describe(f"simulated, layer {i + 1}/{len(layers)} (layer{L})")
             earlier = [beads.get(j) or planned_bead(task.layers[j]) for j in range(L)]
@@ -401,30 +484,43 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 if diverged is not None:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
                                     L, diverged[0], diverged[1])
-                # The memo's copy is written on a thread while the layer's files are: its compression
-                # lets go of the GIL, so it overlaps them (the run's tail is the last layer's writing).
-                memo_write = None
-                if L in memo and not memo[L].done:
-                    memo_write = writer.submit(_memo_store, memo[L], trace, diverged, ctx.log)
-                unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
-                if memo_write is not None:
-                    walls["write_memo_s"] = memo_write.result()
-                unit.commit(metrics=unit_metrics, timings=walls)
+                to_memo = L in memo and not memo[L].done
+                if later or L in tail:
+                    later.append((i, L, reused, _FilesJob(cfg, trace, diverged, refs[L], model, task, earlier,
+                                                          start_ns, robot, to_memo)))
+                    beads[L] = DepositedBead.from_trace(trace)  # what its bead.npz will hold, bit for bit
+                else:
+                    # The memo's copy is written on a thread while the layer's files are: its compression
+                    # lets go of the GIL, so it overlaps them.
+                    memo_write = writer.submit(_memo_store, memo[L], trace, diverged, ctx.log) if to_memo else None
+                    unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
+                    if memo_write is not None:
+                        walls["write_memo_s"] = memo_write.result()
+                    unit.commit(metrics=unit_metrics, timings=walls)
             else:
                 bar.advance(span[L])
-            beads[L] = DepositedBead.load(unit.path(DepositedBead.FILE))
+                if later:
+                    later.append((i, L, reused, None))
+            if L not in beads:
+                beads[L] = DepositedBead.load(unit.path(DepositedBead.FILE))
             t_bead = beads[L].t_s
             start_ns = next_layer_start_ns(start_ns, float(t_bead[-1] - t_bead[0]) if len(t_bead) else 0.0,
                                            1.0 / cfg.servo.rate_hz)
-            metrics.update({f"layer{L}.{k}": v for k, v in unit.metrics.items()})
-            ctx.timings.update({f"layer{L}.{k}": v for k, v in unit.timings.items()})
-            m = unit.metrics
-            ctx.log.info("layer %d/%d (layer%d)%s: EE error mean %.2f mm, max %.2f mm%s", i + 1, len(layers), L,
-                         " (reused from a checkpoint)" if reused else " (simulation reused from the memo)"
-                         if L in hits else "", m.get("ee_mean_mm", float("nan")),
-                         m.get("ee_max_mm", float("nan")), (", diverged" if m.get("diverged") else "")
-                         + (f", {m['fault_stops']:.0f} fault stop(s), {m['recoveries']:.0f} recovered"
-                            if m.get("faults") else "") + (", stopped by a fault" if m.get("stopped") else ""))
+            if not later:
+                report(i, L, reused)
+        files_jobs = [job for *_, job in later if job is not None]
+        made = ctx.map(_layer_files, files_jobs) if files_jobs else iter(())
+        for i, L, reused, job in later:
+            if job is not None:
+                bar.describe(f"simulated, layer {i + 1}/{len(layers)} (layer{L}): its files")
+                files, memo_files, unit_metrics, walls = next(made)
+                unit = ctx.units[f"layer{L}"]
+                for name, data in files.items():
+                    unit.path(name).write_bytes(data)
+                if memo_files is not None:
+                    walls["write_memo_s"] += _memo_commit(memo[L], memo_files, ctx.log)
+                unit.commit(metrics=unit_metrics, timings=walls)
+            report(i, L, reused)
     return metrics
 
 
@@ -460,13 +556,30 @@ def _memo_store(entry, trace, diverged, log) -> float:
     The memo only saves later runs time: an entry that cannot be written (its staging folder gone,
     the disk full) is warned about and left uncommitted (the run drops it), and the layer's own files,
     written apart, stand."""
-    import time
-
     from armstone.sim.trace_exact import save_result
+
+    return _memo_write(entry, lambda d: save_result(d, trace, diverged), log)
+
+
+def _memo_commit(entry, files: dict[str, bytes], log) -> float:
+    """Write a layer's memo copy made on a worker (:func:`_layer_files`: name -> bytes) into its memo
+    entry and commit it, as :func:`_memo_store` does; the wall time it took, s."""
+
+    def write(directory) -> None:
+        directory.mkdir(parents=True, exist_ok=True)
+        for name, data in files.items():
+            (directory / name).write_bytes(data)
+
+    return _memo_write(entry, write, log)
+
+
+def _memo_write(entry, write, log) -> float:
+    """``write(entry.dir)`` and commit the entry (see :func:`_memo_store`); the wall time it took, s."""
+    import time
 
     t0 = time.perf_counter()
     try:
-        save_result(entry.dir, trace, diverged)
+        write(entry.dir)
         entry.commit()
     except OSError as exc:
         log.warning("%s: its memo entry could not be stored (%s); later runs will simulate it again",

@@ -28,12 +28,12 @@ LENGTH_M, SPEED = 0.24, 0.03  # 0.35 m of zig-zag, 11.7 s a layer
 REGION_R_MINUS, REGION_R_PLUS = (0.03, 0.06, 0.09), (0.09, 0.06, 0.12)  # (x m, y m, yaw rad)
 
 
-def _task():
+def _task(n_layers: int = 2):
     from armstone.task.layer import NOZZLE_DOWN_WXYZ, Layer
     from armstone.task.print_task import PrintTask
 
     layers = []
-    for L in range(2):
+    for L in range(n_layers):
         s = np.arange(0.0, LENGTH_M + 1e-9, 0.0025)
         sign = 1 if L % 2 == 0 else -1  # the zig-zag tilts the other way on odd layers
         x = 0.85 + sign * 0.01 * np.sin(2 * np.pi * s / 0.04)
@@ -54,13 +54,13 @@ def _artifact(store: Store, kind: str, writers: dict):
     return store.commit(staging, None, {"stage": kind, "name": kind, "config": {}, "inputs": {}, "metrics": {}})
 
 
-def _inputs(store: Store, walk_away_mps: float = 0.0):
-    """Upstream artifacts; ``walk_away_mps`` sends layer 1's base reference away from the band
-    after 3 s (a reference the arm cannot follow)."""
+def _inputs(store: Store, walk_away_mps: float = 0.0, n_layers: int = 2):
+    """Upstream artifacts of an ``n_layers`` task; ``walk_away_mps`` sends layer 1's base reference away
+    from the band after 3 s (a reference the arm cannot follow)."""
     from armstone.plan.reference import BaseReference
     from armstone.plan.regions import FeasibleRegions
 
-    task = _task()
+    task = _task(n_layers)
     smooth, regions = {}, {}
     for layer in task.layers:
         t = np.arange(0.0, layer.t_s[-1] + 0.05, 0.1)
@@ -83,7 +83,7 @@ def _inputs(store: Store, walk_away_mps: float = 0.0):
     robot_files = {str(p.relative_to(ROBOT_DIR)): robot(str(p.relative_to(ROBOT_DIR)))
                    for p in ROBOT_DIR.rglob("*") if p.is_file()}
     return {
-        "task": _artifact(store, "slice", {"task.npz": task.save}),
+        "task": _artifact(store, f"slice{n_layers}", {"task.npz": task.save}),
         "robot": _artifact(store, "robot", robot_files),
         "smooth": _artifact(store, f"smooth{walk_away_mps}", smooth),
         "regions": _artifact(store, "regions", regions),
@@ -234,6 +234,31 @@ def test_layers_in_parallel_give_the_serial_run_and_resume(tmp_path, store, monk
     assert resumed.manifest["resumed_units"] == ["layer0"]
     for name in data:
         assert serial.path(name).read_bytes() == resumed.path(name).read_bytes(), name
+
+
+@pytest.mark.slow
+def test_more_layers_than_workers_give_the_serial_run_and_its_memo(tmp_path, store):
+    """Three layers on two workers: this process writes layer 0's files while the workers simulate
+    layers 1 and 2, whose files and metrics the workers make at the end, each from the beads before
+    it; files, metrics and memo entries are those of the serial run, byte for byte."""
+    inputs = _inputs(store, n_layers=3)
+    config = _config(layers=[0, 1, 2])
+    serial_store, parallel_store = Store(tmp_path / "serial"), Store(tmp_path / "parallel")
+    serial = run_stage(_stage(), config, inputs, tmp_path / "a", store=serial_store)
+    parallel = run_stage(_stage(), config, inputs, tmp_path / "b", store=parallel_store, workers=2)
+    data = [f for f in serial.files() if not is_timing_file(f)]
+    assert parallel.files() == serial.files() and "layer2/log.mcap" in data
+    for name in data:
+        assert serial.path(name).read_bytes() == parallel.path(name).read_bytes(), name
+    assert ({k: v for k, v in parallel.metrics.items() if k not in parallel.timings}
+            == {k: v for k, v in serial.metrics.items() if k not in serial.timings})
+    assert {f"layer{L}.write_memo_s" for L in range(3)} <= set(parallel.timings)
+
+    def memo_files(st: Store) -> dict[str, bytes]:
+        root = st.root / "memo" / "simulate"
+        return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("result.npz"))}
+
+    assert len(memo_files(serial_store)) == 3 and memo_files(parallel_store) == memo_files(serial_store)
 
 
 @pytest.mark.slow
