@@ -2,7 +2,8 @@
 
 Pool workers die with the process that made them, even when it is killed with SIGKILL and has
 no chance to shut its pool down: each worker asks the kernel for SIGKILL when its parent dies
-(Linux ``PR_SET_PDEATHSIG``) and, on every platform, watches its parent's pid.
+(Linux ``PR_SET_PDEATHSIG``) and, on every platform, watches its parent's pid. A worker's own end
+is quick: what its tasks left is frozen out of the collector's sight first (:func:`freeze_at_exit`).
 """
 
 from __future__ import annotations
@@ -60,13 +61,35 @@ def die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="armstone-parent-watch", daemon=True).start()
 
 
+def freeze_at_exit() -> None:
+    """At this process's exit, move every object it still holds out of the cycle collector's sight
+    (``gc.freeze``) before the interpreter's last collections walk them all.
+
+    A pool worker's tasks leave their modules' state behind (a simulation's: numba's registries,
+    pybullet, placo, scipy); the collections of the interpreter's finalisation walked it for 1.2-1.5 s
+    of wall time per worker (smoke's simulate, at a load of about 3-4; 0.1-0.2 s frozen), while the
+    pool's shutdown waited for them. Nothing is kept that would have been freed: the process is
+    ending, and its memory goes with it.
+    """
+    import atexit
+    import gc
+
+    atexit.register(gc.freeze)  # registered first, it runs after the exit functions registered later
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Pool initializer: :func:`die_with_parent` and :func:`freeze_at_exit`."""
+    die_with_parent(parent_pid)
+    freeze_at_exit()
+
+
 def worker_pool(workers: int) -> ProcessPoolExecutor:
-    """A spawned process pool whose workers die with this process."""
+    """A spawned process pool whose workers die with this process, and end quickly (:func:`freeze_at_exit`)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=die_with_parent,
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                initargs=(os.getpid(),))
 
 

@@ -42,3 +42,19 @@ def test_one_worker_runs_in_process_and_lazily() -> None:
     it = LocalExecutor(1).map(record, [1, 2, 3])
     assert next(it) == -1 and seen == [1]  # progress can be counted per item
     assert list(it) == [-2, -3] and seen == [1, 2, 3]
+
+
+def test_a_worker_freezes_what_it_holds_when_it_exits() -> None:
+    """After the exit functions (the interpreter runs them before its last collections), what the
+    process held is frozen out of the collector's sight; not before."""
+    import subprocess
+    import sys
+
+    code = ("import atexit, gc\n"
+            "from armstone.pipeline.executor import freeze_at_exit\n"
+            "freeze_at_exit()\n"
+            "before = gc.get_freeze_count()\n"
+            "atexit._run_exitfuncs()\n"
+            "print(before, gc.get_freeze_count() > 1000)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["0", "True"]
