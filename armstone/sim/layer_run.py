@@ -218,20 +218,22 @@ def start_lift_m(mpc: MPCSettings, ref) -> float:
 
 def layer_results(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
                   contact_rate_hz: float, file_timings: dict[str, float],
-                  extruder=None) -> tuple[dict[str, float], dict[str, float]]:
+                  extruder=None, capsules=None) -> tuple[dict[str, float], dict[str, float]]:
     """The layer's metrics and its wall-clock timings (``file_timings``: what writing its files took, s):
     :func:`layer_measures` then :func:`finish_results`."""
-    return finish_results(trace, layer_measures(trace, ref, model, task, earlier, contact_rate_hz, extruder),
+    return finish_results(trace, layer_measures(trace, ref, model, task, earlier, contact_rate_hz, extruder, capsules),
                           file_timings)
 
 
 def layer_measures(trace: SimTrace, ref: LayerReference, model, task, earlier: Sequence[DepositedBead],
-                   contact_rate_hz: float, extruder=None) -> dict[str, float]:
+                   contact_rate_hz: float, extruder=None, capsules=None) -> dict[str, float]:
     """What is measured on the layer's trace, the wall-clock figures among it (:func:`finish_results`
     sets them apart); needs nothing of its files, so it can run while they are written.
 
     ``extruder`` (:class:`armstone.sim.extruder_settings.ExtruderSettings`, optional): the extruder model
-    whose bead widths the metrics report (``bead_width_*``).
+    whose bead widths the metrics report (``bead_width_*``). ``capsules``: the model's
+    :func:`armstone.sim.print_clearance.clearance_capsules` (optional; made here when not given: a
+    caller measuring several layers hands them in).
 
     The printed volume is the beads of ``earlier`` (every layer below, printed or planned) and this
     layer's; the base footprint's contacts with it, and the arm's links' clearance to it
@@ -254,7 +256,7 @@ def layer_measures(trace: SimTrace, ref: LayerReference, model, task, earlier: S
                                   (float(model.base_size_m[0]), float(model.base_size_m[1])))
     m = layer_metrics(trace, model.q_lower, model.q_upper, contacts)
     m |= fault_metrics(trace)
-    m |= layer_clearance(trace, model, volume, contact_rate_hz)
+    m |= layer_clearance(trace, model, volume, contact_rate_hz, capsules=capsules)
     if extruder is not None:
         from armstone.sim.extrusion import bead_width_metrics
 

@@ -258,8 +258,19 @@ def _world2arm(base_xyyaw: np.ndarray, base2arm: np.ndarray) -> np.ndarray:
     return w2b @ base2arm
 
 
+def clearance_capsules(model):
+    """The capsule proxies of the robot's links that :func:`layer_clearance` measures with
+    (:class:`armstone.robot.proxies.CapsuleSet`, no sampled pairs): the same for every layer of a
+    robot, and 0.6-0.7 s of CPU to fit (smoke's robot; about half of a smoke layer's metrics), so a
+    caller measuring several layers makes them once."""
+    from armstone.robot.kinematics import ArmKinematics
+    from armstone.robot.proxies import CapsuleSet
+
+    return CapsuleSet.from_model(model, ArmKinematics.from_model(model), n_samples=0)
+
+
 def layer_clearance(trace, model, volume: PrintedVolume, link_rate_hz: float,
-                    cap_m: float = CLEARANCE_CAP_M) -> dict[str, float]:
+                    cap_m: float = CLEARANCE_CAP_M, capsules=None) -> dict[str, float]:
     """The layer's clearance figures, mm.
 
     ``print_clearance_min_mm``: the smallest signed distance of the nozzle tip or a link to the
@@ -276,9 +287,10 @@ def layer_clearance(trace, model, volume: PrintedVolume, link_rate_hz: float,
         The layers below and this layer's own bead, with their print order.
     link_rate_hz : float
         Rate at which the links are checked, Hz.
+    capsules : armstone.robot.proxies.CapsuleSet, optional
+        The model's :func:`clearance_capsules`, made here when not given.
     """
     from armstone.robot.kinematics import ArmKinematics
-    from armstone.robot.proxies import CapsuleSet
     from armstone.sim.timeline import rate_ticks
 
     if len(trace) == 0:
@@ -288,7 +300,8 @@ def layer_clearance(trace, model, volume: PrintedVolume, link_rate_hz: float,
     cells = bead_cells(volume)
     now = trace.layer * ORDER_STRIDE + trace.s_m
     kin = ArmKinematics.from_model(model)
-    capsules = CapsuleSet.from_model(model, kin, n_samples=0)
+    if capsules is None:
+        capsules = clearance_capsules(model)
     cap_idx, frac, rad = link_balls(capsules, exclude_frames=(kin.n,))
     idx = np.flatnonzero(rate_ticks(trace.t_s, link_rate_hz))
     points, radii, moments = [trace.ee_true[:, :3]], [np.zeros(len(trace))], [now]

@@ -274,6 +274,7 @@ class _FilesJob:
     start_ns: int
     robot: Any
     memo: bool
+    capsules: Any = None
 
 
 class _Folder:
@@ -315,15 +316,16 @@ def _layer_files(job: _FilesJob) -> tuple[dict[str, bytes], dict[str, bytes] | N
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="memo-writer") as writer:
             memo_write = writer.submit(memo_copy, memo_out) if job.memo else None
             unit_metrics, walls = _save_layer(job.cfg, out, job.trace, job.ref, job.model, job.task, job.earlier,
-                                              job.start_ns, job.robot)
+                                              job.start_ns, job.robot, job.capsules)
             if memo_write is not None:
                 walls["write_memo_s"] = memo_write.result()
         return out.files(), memo_out.files() if job.memo else None, unit_metrics, walls
 
 
 def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, start_ns: int,
-                robot) -> tuple[dict[str, float], dict[str, float]]:
-    """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here)."""
+                robot, capsules=None) -> tuple[dict[str, float], dict[str, float]]:
+    """Write the layer's files into ``unit``; its metrics and its wall-clock timings (not committed here);
+    ``capsules``: the robot's clearance capsules, if made already."""
     from concurrent.futures import ThreadPoolExecutor
 
     from armstone.sim.bead import DepositedBead
@@ -346,7 +348,7 @@ def _save_layer(cfg: SimulateConfig, unit, trace, ref, model, task, earlier, sta
             rates=rates, earlier=earlier, base_size_m=model.base_size_m, bead_width_m=task.bead_width_m,
             timings_path=unit.path(SimTrace.TIMINGS_FILE), start_ns=start_ns, robot=robot)
         measures = layer_measures(trace, ref, model, task, earlier, cfg.contact_rate_hz,
-                                  extruder if extruder.enabled else None)
+                                  extruder if extruder.enabled else None, capsules)
         timings = files.result()
     return finish_results(trace, measures, timings)
 
@@ -361,6 +363,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     from armstone.robot.model import RobotModel
     from armstone.sim.bead import DepositedBead
     from armstone.sim.layer_run import planned_bead
+    from armstone.sim.print_clearance import clearance_capsules
     from armstone.task.print_task import PrintTask
 
     cfg = ctx.config
@@ -449,6 +452,9 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             # Each layer's simulation takes nothing from the others (its own plant, controller and
             # random streams; earlier beads only enter its files and metrics): they run at once.
             results = ctx.map(_simulate_layer, jobs)
+        # The robot's clearance capsules, the same for every layer's metrics: made once (here, while
+        # the workers simulate, when they do).
+        capsules = None if in_process else clearance_capsules(model)
 
         def report(i: int, L: int, reused: bool) -> None:
             unit = ctx.units[f"layer{L}"]
@@ -485,15 +491,18 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                     ctx.log.warning("layer %d diverged at t = %.2f s: %s; its partial result is kept (diverged = 1)",
                                     L, diverged[0], diverged[1])
                 to_memo = L in memo and not memo[L].done
+                if capsules is None:
+                    capsules = clearance_capsules(model)
                 if later or L in tail:
                     later.append((i, L, reused, _FilesJob(cfg, trace, diverged, refs[L], model, task, earlier,
-                                                          start_ns, robot, to_memo)))
+                                                          start_ns, robot, to_memo, capsules)))
                     beads[L] = DepositedBead.from_trace(trace)  # what its bead.npz will hold, bit for bit
                 else:
                     # The memo's copy is written on a thread while the layer's files are: its compression
                     # lets go of the GIL, so it overlaps them.
                     memo_write = writer.submit(_memo_store, memo[L], trace, diverged, ctx.log) if to_memo else None
-                    unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot)
+                    unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot,
+                                                      capsules)
                     if memo_write is not None:
                         walls["write_memo_s"] = memo_write.result()
                     unit.commit(metrics=unit_metrics, timings=walls)

@@ -185,3 +185,30 @@ def test_a_deeper_piece_than_the_nearest_ones_is_found():
     got = pc.signed_clearance(cells, p, r, np.ones(1))
     np.testing.assert_allclose(got, _brute_force(cells, p, r, np.ones(1), pc.CLEARANCE_CAP_M), atol=1e-12)
     assert got[0] == pytest.approx(-0.002 - W / 2, abs=1e-12)
+
+
+def test_capsules_made_once_give_each_layer_the_clearance_made_without_them():
+    """What a caller measuring several layers hands in (clearance_capsules) gives the figures
+    layer_clearance makes with its own, exactly."""
+    from pathlib import Path
+
+    from armstone.robot.model import RobotModel
+    from armstone.sim.print_clearance import clearance_capsules, layer_clearance
+    from armstone.sim.trace import _ARRAYS, SimTrace
+
+    model = RobotModel.load_dir(Path(__file__).resolve().parents[2] / "data" / "armstone_robot")
+    rng = np.random.default_rng(1)
+    n = 40
+    arrays = {name: rng.normal(scale=0.05, size=(n,) + tuple(2 if t is None else t for t in tail))
+              for name, tail in _ARRAYS.items()}
+    bead = _line(0, 0.85, -0.1, 0.1, n)
+    arrays.update(t_s=np.arange(n) * 0.01, s_m=bead.s_m, ee_true=np.column_stack([bead.xyz_m + [0, 0, 0.002],
+                  np.zeros((n, 4))]), extruding=np.ones(n, bool), mpc_update=np.ones(n, bool),
+                  iterations=np.ones(n, np.int64))
+    trace = SimTrace(layer=1, barrier_names=["a", "b"], meta={"status": "complete"}, **arrays)
+    volume = PrintedVolume.from_beads([bead.volume_input()], W, H)
+    capsules = clearance_capsules(model)
+    own = layer_clearance(trace, model, volume, 50.0)
+    assert all(np.isfinite(v) for v in own.values())
+    for _ in range(2):
+        assert layer_clearance(trace, model, volume, 50.0, capsules=capsules) == own
