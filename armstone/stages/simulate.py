@@ -19,7 +19,10 @@ reports them for the layers it reused. The robot senses and acts late
 (``delay:``, about 50-60 ms by default) and the MPC predicts over it (``mpc.delay_compensation``).
 The layers run at once on the engine's workers (``ctx.map``: each takes nothing from the others);
 their files are written and committed in layer order by this process, off the simulation's loop,
-which only fills preallocated arrays. The trace's poses, commands and barriers are float32
+which only fills preallocated arrays. The last layers simulated at once (one per worker) end at
+about the same time: their files, memo copies and metrics are made on the workers at once (each
+from the beads before it, known from the traces) and come back as bytes that this process writes
+and commits, in layer order too; the robot's clearance capsules are made once a run. The trace's poses, commands and barriers are float32
 (:data:`armstone.sim.trace.FLOAT32`), poses and commands on a 2^-20 grid (:data:`armstone.sim.trace.GRID`),
 the trace's poses and commands stored as int32 differences of their grid steps
 (:mod:`armstone.io.grid_delta`, trace/7), trace and timings deflated at level 1
