@@ -365,6 +365,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
     from armstone.sim.bead import DepositedBead
     from armstone.sim.layer_run import planned_bead
     from armstone.sim.print_clearance import clearance_capsules
+    from armstone.stages.simulate_memo import memo_commit, memo_load, memo_store
     from armstone.task.print_task import PrintTask
 
     cfg = ctx.config
@@ -478,7 +479,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
             reused = unit.done
             if not unit.done:
                 if L in hits:
-                    trace, diverged = _memo_load(memo[L])
+                    trace, diverged = memo_load(memo[L])
                     bar.advance(span[L])
                 else:
                     trace, diverged = next(results)  # in layer order: files and commits follow it
@@ -501,7 +502,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 else:
                     # The memo's copy is written on a thread while the layer's files are: its compression
                     # lets go of the GIL, so it overlaps them.
-                    memo_write = writer.submit(_memo_store, memo[L], trace, diverged, ctx.log) if to_memo else None
+                    memo_write = writer.submit(memo_store, memo[L], trace, diverged, ctx.log) if to_memo else None
                     unit_metrics, walls = _save_layer(cfg, unit, trace, refs[L], model, task, earlier, start_ns, robot,
                                                       capsules)
                     if memo_write is not None:
@@ -528,7 +529,7 @@ def run(ctx: StageContext[SimulateConfig]) -> dict[str, float]:
                 for name, data in files.items():
                     unit.path(name).write_bytes(data)
                 if memo_files is not None:
-                    walls["write_memo_s"] += _memo_commit(memo[L], memo_files, ctx.log)
+                    walls["write_memo_s"] += memo_commit(memo[L], memo_files, ctx.log)
                 unit.commit(metrics=unit_metrics, timings=walls)
             report(i, L, reused)
     return metrics
@@ -551,50 +552,6 @@ def _memo_entries(ctx: StageContext[SimulateConfig], run_settings, refs, layers:
         else:
             ctx.memo.refer(key, label=f"layer{L}")
     return out
-
-
-def _memo_load(entry):
-    """``(trace, diverged)`` of a layer from its memo entry, as the simulation returned them."""
-    from armstone.sim.trace_exact import load_result
-
-    return load_result(entry.dir)  # its files were re-hashed when the memo handed it out
-
-
-def _memo_store(entry, trace, diverged, log) -> float:
-    """Write a layer's simulation into its memo entry and commit it; the wall time it took, s.
-
-    The memo only saves later runs time: an entry that cannot be written (its staging folder gone,
-    the disk full) is warned about and left uncommitted (the run drops it), and the layer's own files,
-    written apart, stand."""
-    from armstone.sim.trace_exact import save_result
-
-    return _memo_write(entry, lambda d: save_result(d, trace, diverged), log)
-
-
-def _memo_commit(entry, files: dict[str, bytes], log) -> float:
-    """Write a layer's memo copy made on a worker (:func:`_layer_files`: name -> bytes) into its memo
-    entry and commit it, as :func:`_memo_store` does; the wall time it took, s."""
-
-    def write(directory) -> None:
-        directory.mkdir(parents=True, exist_ok=True)
-        for name, data in files.items():
-            (directory / name).write_bytes(data)
-
-    return _memo_write(entry, write, log)
-
-
-def _memo_write(entry, write, log) -> float:
-    """``write(entry.dir)`` and commit the entry (see :func:`_memo_store`); the wall time it took, s."""
-    import time
-
-    t0 = time.perf_counter()
-    try:
-        write(entry.dir)
-        entry.commit()
-    except OSError as exc:
-        log.warning("%s: its memo entry could not be stored (%s); later runs will simulate it again",
-                    entry.label, exc)
-    return time.perf_counter() - t0
 
 
 def _live_view(cfg: SimulateConfig, model, task, robot, log):

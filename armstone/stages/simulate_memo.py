@@ -1,4 +1,5 @@
-"""The simulate stage's memo keys: what one layer's closed loop depends on, and nothing else.
+"""The simulate stage's memo: a layer's key (what its closed loop depends on, and nothing else) and
+the entry's writing, committing and loading.
 
 A layer's simulation is ``simulate_layer(run, model, ref)`` (:mod:`armstone.sim.layer_run`): the
 run's settings, the robot and the layer's own reference. Its key hashes exactly those, as the
@@ -94,3 +95,47 @@ def layer_key_material(version: str, run: Any, ref: Any, input_keys: dict[str, s
 def layer_key(version: str, run: Any, ref: Any, input_keys: dict[str, str | None]) -> str:
     """The content key of layer ``ref.layer``'s simulation (sha256 hex of :func:`layer_key_material`)."""
     return stage_key(layer_key_material(version, run, ref, input_keys))
+
+
+def memo_load(entry):
+    """``(trace, diverged)`` of a layer from its memo entry, as the simulation returned them."""
+    from armstone.sim.trace_exact import load_result
+
+    return load_result(entry.dir)  # its files were re-hashed when the memo handed it out
+
+
+def memo_store(entry, trace, diverged, log) -> float:
+    """Write a layer's simulation into its memo entry and commit it; the wall time it took, s.
+
+    The memo only saves later runs time: an entry that cannot be written (its staging folder gone,
+    the disk full) is warned about and left uncommitted (the run drops it), and the layer's own files,
+    written apart, stand."""
+    from armstone.sim.trace_exact import save_result
+
+    return _write(entry, lambda d: save_result(d, trace, diverged), log)
+
+
+def memo_commit(entry, files: dict[str, bytes], log) -> float:
+    """Write a layer's memo copy made on a worker (``armstone.stages.simulate._layer_files``: name -> bytes) into its memo
+    entry and commit it, as :func:`memo_store` does; the wall time it took, s."""
+
+    def write(directory) -> None:
+        directory.mkdir(parents=True, exist_ok=True)
+        for name, data in files.items():
+            (directory / name).write_bytes(data)
+
+    return _write(entry, write, log)
+
+
+def _write(entry, write, log) -> float:
+    """``write(entry.dir)`` and commit the entry (see :func:`memo_store`); the wall time it took, s."""
+    import time
+
+    t0 = time.perf_counter()
+    try:
+        write(entry.dir)
+        entry.commit()
+    except OSError as exc:
+        log.warning("%s: its memo entry could not be stored (%s); later runs will simulate it again",
+                    entry.label, exc)
+    return time.perf_counter() - t0

@@ -1,5 +1,5 @@
 """A memo entry simulate cannot write is warned about and left out; the stage goes on
-(armstone.stages.simulate._memo_store, and _memo_commit for a copy a worker made)."""
+(armstone.stages.simulate_memo.memo_store, and memo_commit for a copy a worker made)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from armstone.pipeline.memo import Memo
 from armstone.sim.trace import _ARRAYS, SimTrace
-from armstone.stages.simulate import _memo_commit, _memo_store
+from armstone.stages.simulate_memo import memo_commit, memo_store
 
 
 def _trace(n: int = 4) -> SimTrace:
@@ -25,7 +25,7 @@ def test_an_entry_that_cannot_be_written_is_warned_about_and_not_committed(tmp_p
     entry.dir.parent.mkdir(parents=True, exist_ok=True)
     entry.dir.write_text("not a folder")  # its staging folder cannot be made: what the write meets
     with caplog.at_level(logging.WARNING):
-        _memo_store(entry, _trace(), None, logging.getLogger("test"))
+        memo_store(entry, _trace(), None, logging.getLogger("test"))
     memo.close()
     assert not entry.done and memo.used() == []
     assert "layer0: its memo entry could not be stored" in caplog.text
@@ -35,7 +35,7 @@ def test_an_entry_that_cannot_be_written_is_warned_about_and_not_committed(tmp_p
 def test_a_written_entry_is_committed(tmp_path):
     memo = Memo(tmp_path / "memo" / "simulate", tmp_path / "memo.lock")
     entry = memo.get("k" * 64, label="layer0")
-    _memo_store(entry, _trace(), None, logging.getLogger("test"))
+    memo_store(entry, _trace(), None, logging.getLogger("test"))
     memo.close()
     assert entry.done and [u["unit"] for u in memo.used()] == ["layer0"]
 
@@ -47,7 +47,7 @@ def test_a_copy_made_on_a_worker_is_committed_as_written_here(tmp_path):
     save_result(made, _trace(), (1.5, "why"))
     memo = Memo(tmp_path / "memo" / "simulate", tmp_path / "memo.lock")
     entry = memo.get("k" * 64, label="layer0")
-    _memo_commit(entry, {p.name: p.read_bytes() for p in made.iterdir()}, logging.getLogger("test"))
+    memo_commit(entry, {p.name: p.read_bytes() for p in made.iterdir()}, logging.getLogger("test"))
     memo.close()
     assert entry.done and [u["unit"] for u in memo.used()] == ["layer0"]
     trace, diverged = load_result(entry.dir)
@@ -60,7 +60,7 @@ def test_a_copy_that_cannot_be_written_is_warned_about_and_not_committed(tmp_pat
     entry.dir.parent.mkdir(parents=True, exist_ok=True)
     entry.dir.write_text("not a folder")
     with caplog.at_level(logging.WARNING):
-        _memo_commit(entry, {"result.npz": b"x"}, logging.getLogger("test"))
+        memo_commit(entry, {"result.npz": b"x"}, logging.getLogger("test"))
     memo.close()
     assert not entry.done and memo.used() == []
     assert "layer1: its memo entry could not be stored" in caplog.text
